@@ -1,0 +1,24 @@
+//! # cooptraj graph builder
+//!
+//! The preprocessing of cooptraj, in the order the data flows:
+//!
+//! 1. **read**: [`argoverse1::csv`] (forecasting CSV → [`Scene`]) and [`argoverse1::map_xml`]
+//!    (vector map XML → [`LaneMap`]); [`MapDir`] finds a city's map by the official file name;
+//! 2. **normalise**: [`frame`] (AOI frame, kept actors, unbroken histories) and the lane crop
+//!    [`LaneMap::crop`];
+//! 3. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
+//!
+//! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
+
+pub mod argoverse1;
+pub mod atomic_write;
+pub mod error;
+pub mod frame;
+pub mod map;
+pub mod scene;
+pub mod synth;
+
+pub use error::{Error, Result};
+pub use frame::{normalize, Frame, KeptActors, Normalized};
+pub use map::{LaneMap, MapDir, TurnDirection};
+pub use scene::{City, ObjectType, Scene, TrackId};

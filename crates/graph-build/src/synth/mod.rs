@@ -1,0 +1,214 @@
+//! The synthetic scenario generator: a random road network ([`road_network`]), traffic on it
+//! ([`traffic`]), and Argoverse 1 files for both, so the same readers load them.
+//!
+//! Output layout (the layout of `shared/data/argoverse1`):
+//! `OUT/forecasting/00000.csv ...` and `OUT/map_files/pruned_argoverse_SYN_<ID>_vector_map.xml`.
+//! The same seed gives byte-identical files.
+//!
+//! Cooperative information carries real signal here: every vehicle picks its exit at random at
+//! each intersection (so a transmitted path reveals the choice), and vehicles brake hard at random
+//! while their followers react through the IDM (so a leader's transmitted trajectory reveals the
+//! braking before it shows in the history).
+
+pub mod road_network;
+pub mod traffic;
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::argoverse1::{csv, map_xml};
+use crate::atomic_write::write_atomic;
+use crate::error::{Error, Result};
+use crate::map::{map_file_name, parse_map_file_name, TurnDirection};
+use crate::scene::{City, ObjectType, Scene, TrackId, NOW_STEP, TOTAL_STEPS};
+use road_network::RoadNetwork;
+use traffic::{Place, Vehicle};
+
+/// City code of synthetic maps.
+pub const SYNTH_CITY: &str = "SYN";
+/// Intersections per side of the grid.
+const GRID: usize = 4;
+/// Simulated seconds before the recording starts, in steps.
+const WARM_UP_STEPS: usize = 40;
+
+/// What [`generate`] wrote.
+#[derive(Clone, Debug)]
+pub struct SynthReport {
+    /// Number of scenes written.
+    pub scenes: usize,
+    /// Folder of the scene CSVs.
+    pub scene_dir: PathBuf,
+    /// The map file.
+    pub map_path: PathBuf,
+    /// Lanes in the map.
+    pub lanes: usize,
+}
+
+/// The map id of a seed's network.
+pub fn map_id(seed: u64) -> u32 {
+    (seed % 100_000) as u32
+}
+
+/// The road network of a seed.
+pub fn network(seed: u64) -> RoadNetwork {
+    road_network::build(&mut ChaCha8Rng::seed_from_u64(seed), GRID, GRID)
+}
+
+/// A well-mixed 64-bit seed for scene `index` of data set `seed` (SplitMix64 finaliser).
+fn scene_seed(seed: u64, index: usize) -> u64 {
+    let mut z = seed
+        ^ (index as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Simulates scene `index` of data set `seed` on `net`: 50 steps at 10 Hz.
+pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
+    let mut rng = ChaCha8Rng::seed_from_u64(scene_seed(seed, index));
+    let count = rng.random_range(8..=24);
+    let mut vehicles = traffic::spawn(net, count, &mut rng);
+    for _ in 0..WARM_UP_STEPS {
+        traffic::step(net, &mut vehicles, &mut rng);
+    }
+    let n = vehicles.len();
+    let mut xy = vec![[0.0; 2]; n * TOTAL_STEPS];
+    let mut turns_in_future = vec![false; n];
+    for step in 0..TOTAL_STEPS {
+        for (k, v) in vehicles.iter().enumerate() {
+            xy[k * TOTAL_STEPS + step] = traffic::position(net, v);
+            if step > NOW_STEP && is_turning(net, v) {
+                turns_in_future[k] = true;
+            }
+        }
+        traffic::step(net, &mut vehicles, &mut rng);
+    }
+
+    // The AGENT: a vehicle that turns in its future, most of the time.
+    let turning: Vec<usize> = (0..n).filter(|&k| turns_in_future[k]).collect();
+    let agent = if !turning.is_empty() && rng.random_bool(0.7) {
+        turning[rng.random_range(0..turning.len())]
+    } else {
+        rng.random_range(0..n)
+    };
+    let av = (agent + 1 + rng.random_range(0..n - 1)) % n;
+
+    // Track order: AGENT, AV (id 0...0), then the others by id.
+    let mut order = vec![agent, av];
+    order.extend((0..n).filter(|&k| k != agent && k != av));
+    let mut scene = Scene {
+        name: format!("{index:05}"),
+        city: City(SYNTH_CITY.to_string()),
+        timestamps_s: (0..TOTAL_STEPS)
+            .map(|k| 315_970_000.0 + index as f64 * 10.0 + k as f64 * 0.1)
+            .collect(),
+        track_ids: Vec::with_capacity(n),
+        object_types: Vec::with_capacity(n),
+        xy_m: Vec::with_capacity(n * TOTAL_STEPS),
+        observed: Vec::with_capacity(n * TOTAL_STEPS),
+    };
+    for (rank, &k) in order.iter().enumerate() {
+        let (id, kind) = match rank {
+            0 => (index as u64 * 1000 + 1, ObjectType::Agent),
+            1 => (0, ObjectType::Av),
+            _ => (index as u64 * 1000 + rank as u64, ObjectType::Others),
+        };
+        scene
+            .track_ids
+            .push(TrackId(format!("00000000-0000-0000-0000-{id:012}")));
+        scene.object_types.push(kind);
+        // Others may enter the sensor range late or leave it early.
+        let (first, last) = if kind == ObjectType::Others {
+            let first = if rng.random_bool(0.25) {
+                rng.random_range(1..45)
+            } else {
+                0
+            };
+            let last = if rng.random_bool(0.15) {
+                rng.random_range(first + 4..TOTAL_STEPS)
+            } else {
+                TOTAL_STEPS - 1
+            };
+            (first, last)
+        } else {
+            (0, TOTAL_STEPS - 1)
+        };
+        for step in 0..TOTAL_STEPS {
+            let seen = (first..=last).contains(&step);
+            scene.observed.push(seen);
+            scene.xy_m.push(if seen {
+                xy[k * TOTAL_STEPS + step]
+            } else {
+                [0.0; 2]
+            });
+        }
+    }
+    scene
+}
+
+/// Whether a vehicle is inside a turning connector.
+fn is_turning(net: &RoadNetwork, v: &Vehicle) -> bool {
+    matches!(v.place, Place::Connector { connector } if net.connectors[connector].turn != TurnDirection::None)
+}
+
+/// Writes `scenes` scenes and their map under `out`; calls `on_scene(i)` after each scene.
+/// Stale numbered CSVs and other synthetic maps left in the output folders are removed, so the
+/// folder always holds exactly one data set.
+pub fn generate(
+    out: &Path,
+    scenes: usize,
+    seed: u64,
+    mut on_scene: impl FnMut(usize),
+) -> Result<SynthReport> {
+    if scenes == 0 {
+        return Err(Error::InvalidArgument {
+            name: "scenes",
+            detail: "at least one scene is needed".into(),
+        });
+    }
+    let scene_dir = out.join("forecasting");
+    let map_dir = out.join("map_files");
+    for dir in [&scene_dir, &map_dir] {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let net = network(seed);
+    let map_name = map_file_name(SYNTH_CITY, map_id(seed));
+    remove_stale(&map_dir, |name| {
+        parse_map_file_name(name).is_some_and(|(c, _)| c == SYNTH_CITY) && name != map_name
+    })?;
+    let map_path = map_dir.join(&map_name);
+    write_atomic(&map_path, map_xml::write_map(&net.lanes).as_bytes())?;
+    remove_stale(&scene_dir, |name| {
+        name.strip_suffix(".csv")
+            .filter(|stem| stem.len() == 5)
+            .and_then(|stem| stem.parse::<usize>().ok())
+            .is_some_and(|i| i >= scenes)
+    })?;
+    for index in 0..scenes {
+        let scene = simulate_scene(&net, seed, index);
+        let path = scene_dir.join(format!("{}.csv", scene.name));
+        write_atomic(&path, csv::write_scene(&scene).as_bytes())?;
+        on_scene(index);
+    }
+    Ok(SynthReport {
+        scenes,
+        scene_dir,
+        map_path,
+        lanes: net.lanes.len(),
+    })
+}
+
+/// Removes the files of `dir` whose names match `stale`.
+fn remove_stale(dir: &Path, stale: impl Fn(&str) -> bool) -> Result<()> {
+    for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        if entry.file_name().to_str().is_some_and(&stale) {
+            std::fs::remove_file(entry.path()).map_err(|e| Error::io(entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
