@@ -53,6 +53,11 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(graph_build::Error::Io { source, .. })
+            if source.kind() == std::io::ErrorKind::BrokenPipe =>
+        {
+            ExitCode::SUCCESS // the reader (e.g. `head`) closed the pipe
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
@@ -80,8 +85,15 @@ fn scene_files(inputs: &[PathBuf]) -> graph_build::Result<Vec<PathBuf>> {
 }
 
 fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
+    use std::io::Write;
     let maps = MapDir::open(maps)?;
-    println!("scene\tcity\tsteps\ttracks\trows\tactors\taoi_history\tlanes\tlane_nodes\tread_ms");
+    let mut out = std::io::stdout().lock();
+    let stdout_error = |e| graph_build::Error::io("<stdout>", e);
+    writeln!(
+        out,
+        "scene\tcity\tsteps\ttracks\trows\tactors\taoi_history\tlanes\tlane_nodes\tread_ms"
+    )
+    .map_err(stdout_error)?;
     for file in scene_files(inputs)? {
         let map = maps.get(&read_scene(&file)?.city)?; // load the city once, outside the timing
         let t0 = Instant::now();
@@ -93,7 +105,8 @@ fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
             .iter()
             .map(|&l| map.centerline(l as usize).len() - 1)
             .sum();
-        println!(
+        writeln!(
+            out,
             "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{:.3}",
             scene.name,
             scene.city,
@@ -105,7 +118,8 @@ fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
             lanes.len(),
             nodes,
             ms
-        );
+        )
+        .map_err(stdout_error)?;
     }
     Ok(())
 }

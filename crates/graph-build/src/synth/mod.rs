@@ -70,7 +70,7 @@ fn scene_seed(seed: u64, index: usize) -> u64 {
 /// Simulates scene `index` of data set `seed` on `net`: 50 steps at 10 Hz.
 pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(scene_seed(seed, index));
-    let count = rng.random_range(8..=24);
+    let count = rng.random_range(30..=70);
     let mut vehicles = traffic::spawn(net, count, &mut rng);
     for _ in 0..WARM_UP_STEPS {
         traffic::step(net, &mut vehicles, &mut rng);

@@ -16,6 +16,8 @@ const VEHICLE_LENGTH_M: f64 = 4.5;
 const IDM_ACCEL: f64 = 1.5;
 /// IDM: comfortable deceleration, m/s^2.
 const IDM_DECEL: f64 = 2.0;
+/// Strongest deceleration a vehicle can achieve, m/s^2.
+const MAX_DECEL: f64 = 8.0;
 /// IDM: jam distance, metres.
 const IDM_JAM_GAP_M: f64 = 2.0;
 /// IDM: time headway, seconds.
@@ -29,18 +31,20 @@ const BRAKE_PROBABILITY: f64 = 0.006;
 /// Probability per step of a discretionary lane change on a road.
 const LANE_CHANGE_PROBABILITY: f64 = 0.004;
 
-/// Where a vehicle is: on a road (with a lateral lane coordinate) or inside a connector.
+/// Where a vehicle is: on a road (possibly changing lanes) or inside a connector.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Place {
-    /// On road `road` at lateral coordinate `lane` (0.0 = lane 0, 1.0 = lane 1), heading for
-    /// `target_lane`; `exit` is the connector chosen at the road's end.
+    /// On road `road`, changing from `from_lane` to `target_lane` (equal when not changing);
+    /// `exit` is the connector chosen at the road's end.
     Road {
         /// Road index.
         road: usize,
-        /// Lateral lane coordinate.
-        lane: f64,
-        /// Lane being changed to (equal to the current lane when not changing).
+        /// Lane the vehicle is in, or leaves during a lane change.
+        from_lane: usize,
+        /// Lane being changed to (equal to `from_lane` when not changing).
         target_lane: usize,
+        /// Progress of the lane change, 0..1.
+        progress: f64,
         /// Chosen exit connector.
         exit: usize,
     },
@@ -49,6 +53,25 @@ pub enum Place {
         /// Connector index.
         connector: usize,
     },
+}
+
+impl Place {
+    /// The lateral lane coordinate on a road (0.0 = centre of lane 0, 1.0 = lane 1): a smooth
+    /// (cosine) blend during a lane change.
+    fn lane(&self) -> f64 {
+        match *self {
+            Place::Road {
+                from_lane,
+                target_lane,
+                progress,
+                ..
+            } => {
+                let w = 0.5 - 0.5 * (std::f64::consts::PI * progress).cos();
+                from_lane as f64 + (target_lane as f64 - from_lane as f64) * w
+            }
+            Place::Connector { .. } => 0.0,
+        }
+    }
 }
 
 /// One simulated vehicle.
@@ -66,11 +89,27 @@ pub struct Vehicle {
     pub braking: (f64, f64),
 }
 
-/// Picks an exit of `road` at random and the lane that leads to it.
-fn choose_exit(net: &RoadNetwork, road: usize, rng: &mut impl Rng) -> (usize, usize) {
-    let exits = &net.roads[road].exits;
+/// Picks an exit of `road` at random and the lane that leads to it. With `keep_lane`, only exits
+/// from that lane qualify (there is no room left for a lane change).
+fn choose_exit(
+    net: &RoadNetwork,
+    road: usize,
+    keep_lane: Option<usize>,
+    rng: &mut impl Rng,
+) -> (usize, usize) {
+    let exits: Vec<usize> = net.roads[road]
+        .exits
+        .iter()
+        .copied()
+        .filter(|&e| keep_lane.is_none_or(|l| net.connectors[e].from.1 == l))
+        .collect();
     let exit = exits[rng.random_range(0..exits.len())];
     (exit, net.connectors[exit].from.1)
+}
+
+/// Road length a lane change at speed `v` needs, metres.
+fn lane_change_room_m(v: f64) -> f64 {
+    v * LANE_CHANGE_S + 5.0
 }
 
 /// Places `count` vehicles at random on the roads, at least 12 m apart in each lane.
@@ -84,24 +123,27 @@ pub fn spawn(net: &RoadNetwork, count: usize, rng: &mut impl Rng) -> Vec<Vehicle
         let s_m = rng.random_range(0.0..net.roads[road].len_m);
         let crowded = vehicles.iter().any(|v| match v.place {
             Place::Road {
-                road: r, lane: l, ..
-            } => r == road && l.round() as usize == lane && (v.s_m - s_m).abs() < 12.0,
+                road: r, from_lane, ..
+            } => r == road && from_lane == lane && (v.s_m - s_m).abs() < 12.0,
             Place::Connector { .. } => false,
         });
         if crowded {
             continue;
         }
-        let (exit, exit_lane) = choose_exit(net, road, rng);
         let v_desired = rng.random_range(8.0..15.0);
+        let v = v_desired * rng.random_range(0.4..1.0);
+        let room = net.roads[road].len_m - s_m >= lane_change_room_m(v);
+        let (exit, exit_lane) = choose_exit(net, road, (!room).then_some(lane), rng);
         vehicles.push(Vehicle {
             place: Place::Road {
                 road,
-                lane: lane as f64,
+                from_lane: lane,
                 target_lane: exit_lane,
+                progress: 0.0,
                 exit,
             },
             s_m,
-            v: v_desired * rng.random_range(0.4..1.0),
+            v,
             v_desired,
             braking: (0.0, 0.0),
         });
@@ -112,7 +154,7 @@ pub fn spawn(net: &RoadNetwork, count: usize, rng: &mut impl Rng) -> Vec<Vehicle
 /// The city-frame position of a vehicle, metres.
 pub fn position(net: &RoadNetwork, v: &Vehicle) -> [f64; 2] {
     match v.place {
-        Place::Road { road, lane, .. } => net.roads[road].point(v.s_m, lane),
+        Place::Road { road, .. } => net.roads[road].point(v.s_m, v.place.lane()),
         Place::Connector { connector } => net.connectors[connector].point(v.s_m),
     }
 }
@@ -120,7 +162,7 @@ pub fn position(net: &RoadNetwork, v: &Vehicle) -> [f64; 2] {
 /// The lane element a vehicle occupies for car following: (is connector, index, lane).
 fn element(v: &Vehicle) -> (bool, usize, usize) {
     match v.place {
-        Place::Road { road, lane, .. } => (false, road, lane.round() as usize),
+        Place::Road { road, .. } => (false, road, v.place.lane().round() as usize),
         Place::Connector { connector } => (true, connector, 0),
     }
 }
@@ -161,7 +203,18 @@ fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Option<(f64, f6
             Place::Connector { connector } if Some(connector) == exit => {
                 consider(rest + u.s_m, u.v)
             }
-            Place::Road { road, lane, .. } => {
+            // Another connector merging into the same lane: whoever is closer to the merge
+            // point leads.
+            Place::Connector { connector }
+                if exit.is_none() && Some(net.connectors[connector].to) == out =>
+            {
+                let their_rest = net.connectors[connector].len_m() - u.s_m;
+                if their_rest < rest {
+                    consider(rest - their_rest, u.v);
+                }
+            }
+            Place::Road { road, .. } => {
+                let lane = u.place.lane();
                 if let Some((r, l)) = out {
                     let ahead = match exit {
                         Some(e) => rest + net.connectors[e].len_m(),
@@ -187,7 +240,7 @@ fn idm(v: f64, v0: f64, lead: Option<(f64, f64)>) -> f64 {
             + (v * IDM_HEADWAY_S + v * (v - lv) / (2.0 * (IDM_ACCEL * IDM_DECEL).sqrt())).max(0.0);
         (s_star / gap).powi(2)
     });
-    IDM_ACCEL * (free - interaction)
+    (IDM_ACCEL * (free - interaction)).max(-MAX_DECEL)
 }
 
 /// Advances every vehicle by one step of [`DT_S`].
@@ -236,16 +289,21 @@ fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng) {
         match &mut v.place {
             Place::Road {
                 road,
-                lane,
+                from_lane,
                 target_lane,
+                progress,
                 exit,
             } => {
-                let goal = *target_lane as f64;
-                let rate = DT_S / LANE_CHANGE_S;
-                if (*lane - goal).abs() <= rate {
-                    *lane = goal;
+                if from_lane != target_lane {
+                    *progress += DT_S / LANE_CHANGE_S;
+                    if *progress >= 1.0 {
+                        *from_lane = *target_lane;
+                        *progress = 0.0;
+                    }
+                } else {
                     // A discretionary change, if the chosen exit allows the other lane too.
-                    if rng.random_bool(LANE_CHANGE_PROBABILITY) {
+                    let room = net.roads[*road].len_m - v.s_m >= lane_change_room_m(v.v);
+                    if room && v.v > 3.0 && rng.random_bool(LANE_CHANGE_PROBABILITY) {
                         let other = 1 - *target_lane;
                         if let Some(&e) = net.roads[*road].exits.iter().find(|&&e| {
                             net.connectors[e].from.1 == other
@@ -255,8 +313,6 @@ fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng) {
                             *exit = e;
                         }
                     }
-                } else {
-                    *lane += rate * (goal - *lane).signum();
                 }
                 let len = net.roads[*road].len_m;
                 if v.s_m < len {
@@ -272,11 +328,12 @@ fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng) {
                 }
                 v.s_m -= c.len_m();
                 let (road, lane) = c.to;
-                let (exit, target_lane) = choose_exit(net, road, rng);
+                let (exit, target_lane) = choose_exit(net, road, None, rng);
                 v.place = Place::Road {
                     road,
-                    lane: lane as f64,
+                    from_lane: lane,
                     target_lane,
+                    progress: 0.0,
                     exit,
                 };
             }
