@@ -70,23 +70,28 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
         .map(|k| col.iter().position(|&c| c == k).unwrap_or(usize::MAX))
         .collect();
 
-    let mut keys: HashMap<(&str, ObjectType), u32> = HashMap::new();
+    let mut keys: HashMap<(&str, ObjectType), u32, foldhash::fast::FixedState> =
+        HashMap::with_hasher(foldhash::fast::FixedState::with_seed(0));
     let mut key_list: Vec<(&str, ObjectType)> = Vec::new();
-    let mut rows: Vec<Row> = Vec::with_capacity(text.len() / 100);
+    let mut rows: Vec<Row> = Vec::with_capacity(text.len() / 90);
     let mut city: Option<(&str, usize)> = None;
     let mut fields: [&str; 6] = [""; 6];
+    // Rows come grouped by timestamp: reuse the previous row's value when the text repeats.
+    let mut last_timestamp: (&str, f64) = ("", 0.0);
 
     for (i, line) in lines {
         let line_no = i + 1;
-        if line.is_empty() || line.trim().is_empty() {
+        if line.bytes().all(|b| b.is_ascii_whitespace()) {
             continue;
         }
         let mut n = 0;
-        for (k, f) in line.split(',').enumerate() {
-            if let Some(&slot) = slot_of.get(k).filter(|&&s| s != usize::MAX) {
-                fields[slot] = f;
+        let mut start = 0;
+        for end in memchr::memchr_iter(b',', line.as_bytes()).chain(std::iter::once(line.len())) {
+            if let Some(&slot) = slot_of.get(n).filter(|&&s| s != usize::MAX) {
+                fields[slot] = &line[start..end];
             }
-            n = k + 1;
+            n += 1;
+            start = end + 1;
         }
         if n != num_fields {
             return Err(Error::CsvShape {
@@ -95,39 +100,27 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
                 detail: format!("expected {num_fields} fields as in the header, found {n}"),
             });
         }
-        let timestamp_s = parse_f64(fields[0], "TIMESTAMP", path, line_no)?;
-        let track_id = fields[1].trim();
+        let timestamp_s = if fields[0] == last_timestamp.0 {
+            last_timestamp.1
+        } else {
+            let t = parse_f64(fields[0], "TIMESTAMP", path, line_no)?;
+            last_timestamp = (fields[0], t);
+            t
+        };
+        let track_id = trim(fields[1]);
         if track_id.is_empty() {
-            return Err(field_error(
-                path,
-                line_no,
-                "TRACK_ID",
-                fields[1],
-                "a non-empty id",
-            ));
+            return Err(field_error(path, line_no, "TRACK_ID", fields[1], "a non-empty id"));
         }
-        let kind = ObjectType::parse(fields[2].trim()).ok_or_else(|| {
-            field_error(
-                path,
-                line_no,
-                "OBJECT_TYPE",
-                fields[2],
-                "AGENT, AV or OTHERS",
-            )
+        let kind = ObjectType::parse(trim(fields[2])).ok_or_else(|| {
+            field_error(path, line_no, "OBJECT_TYPE", fields[2], "AGENT, AV or OTHERS")
         })?;
         let x = parse_f64(fields[3], "X", path, line_no)?;
         let y = parse_f64(fields[4], "Y", path, line_no)?;
-        let row_city = fields[5].trim();
+        let row_city = trim(fields[5]);
         match city {
             None => {
                 if row_city.is_empty() {
-                    return Err(field_error(
-                        path,
-                        line_no,
-                        "CITY_NAME",
-                        fields[5],
-                        "a city code",
-                    ));
+                    return Err(field_error(path, line_no, "CITY_NAME", fields[5], "a city code"));
                 }
                 city = Some((row_city, line_no));
             }
@@ -272,8 +265,14 @@ fn header_columns(header: &str, path: &Path, line: usize) -> Result<[usize; 6]> 
     Ok(col)
 }
 
+/// Trims ASCII spaces, tabs and a trailing `\r` (cheaper than the Unicode-aware `str::trim`).
+#[inline]
+fn trim(text: &str) -> &str {
+    text.trim_matches(|c: char| c == ' ' || c == '\t' || c == '\r')
+}
+
 fn parse_f64(text: &str, column: &'static str, path: &Path, line: usize) -> Result<f64> {
-    let t = text.trim();
+    let t = trim(text);
     let v: f64 = t
         .parse()
         .map_err(|_| field_error(path, line, column, text, "a decimal number"))?;
