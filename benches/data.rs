@@ -15,12 +15,12 @@ pub fn argoverse_dirs() -> (PathBuf, PathBuf, &'static str) {
     }
 }
 
-/// The `.csv` files of a folder, sorted.
-pub fn csv_files(dir: &std::path::Path) -> Vec<PathBuf> {
+/// The files of a folder with extension `ext`, sorted.
+pub fn files_with_ext(dir: &std::path::Path, ext: &str) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .filter(|p| p.extension().is_some_and(|x| x == ext))
         .collect();
     files.sort();
     files

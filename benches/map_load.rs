@@ -13,12 +13,7 @@ fn bench(c: &mut Criterion) {
     let (_, map_dir, label) = data::argoverse_dirs();
     let mut g = c.benchmark_group(format!("map_load_{label}"));
     g.sample_size(10);
-    let mut paths: Vec<_> = std::fs::read_dir(&map_dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "xml"))
-        .collect();
-    paths.sort();
+    let paths = data::files_with_ext(&map_dir, "xml");
     for path in paths {
         let map = read_map(&path).unwrap();
         let city = map.city.0.clone();

@@ -79,14 +79,8 @@ fn output_reads_back_with_the_argoverse_readers() {
         map.left.iter().any(|&l| l != graph_build::map::NO_LANE),
         "multi-lane roads"
     );
-    assert!(map
-        .turn
-        .iter()
-        .any(|&t| t == graph_build::TurnDirection::Left));
-    assert!(map
-        .turn
-        .iter()
-        .any(|&t| t == graph_build::TurnDirection::Right));
+    assert!(map.turn.contains(&graph_build::TurnDirection::Left));
+    assert!(map.turn.contains(&graph_build::TurnDirection::Right));
     for i in 0..10 {
         let scene = read_scene(&report.scene_dir.join(format!("{i:05}.csv"))).unwrap();
         assert_eq!(scene.num_steps(), TOTAL_STEPS);
