@@ -8,7 +8,11 @@ pub fn argoverse_dirs() -> (PathBuf, PathBuf, &'static str) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let shared = root.join("../shared/data/argoverse1");
     if shared.exists() {
-        (shared.join("forecasting"), shared.join("map_files"), "shared")
+        (
+            shared.join("forecasting"),
+            shared.join("map_files"),
+            "shared",
+        )
     } else {
         let f = root.join("tests/fixtures/argoverse1");
         (f.join("forecasting"), f.join("map_files"), "fixtures")

@@ -109,10 +109,22 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
         };
         let track_id = trim(fields[1]);
         if track_id.is_empty() {
-            return Err(field_error(path, line_no, "TRACK_ID", fields[1], "a non-empty id"));
+            return Err(field_error(
+                path,
+                line_no,
+                "TRACK_ID",
+                fields[1],
+                "a non-empty id",
+            ));
         }
         let kind = ObjectType::parse(trim(fields[2])).ok_or_else(|| {
-            field_error(path, line_no, "OBJECT_TYPE", fields[2], "AGENT, AV or OTHERS")
+            field_error(
+                path,
+                line_no,
+                "OBJECT_TYPE",
+                fields[2],
+                "AGENT, AV or OTHERS",
+            )
         })?;
         let x = parse_f64(fields[3], "X", path, line_no)?;
         let y = parse_f64(fields[4], "Y", path, line_no)?;
@@ -120,7 +132,13 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
         match city {
             None => {
                 if row_city.is_empty() {
-                    return Err(field_error(path, line_no, "CITY_NAME", fields[5], "a city code"));
+                    return Err(field_error(
+                        path,
+                        line_no,
+                        "CITY_NAME",
+                        fields[5],
+                        "a city code",
+                    ));
                 }
                 city = Some((row_city, line_no));
             }
