@@ -440,3 +440,43 @@ fn malformed_xml() {
     assert!(matches!(e, Error::MapXml { line: 3, .. }), "{e}");
     assert!(matches!(map_err(""), Error::EmptyFile { .. }));
 }
+
+// ---------------------------------------------------------------- no panic on any input
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+
+    /// Random edits of a valid scene (byte overwrites, truncation) give Ok or an error, never a
+    /// panic.
+    #[test]
+    fn csv_reader_never_panics(
+        edits in proptest::collection::vec((0usize..2000, 0u8..128), 0..6),
+        cut in 0usize..2000,
+    ) {
+        let mut bytes = valid_rows().into_bytes();
+        for (pos, b) in edits {
+            let n = bytes.len();
+            bytes[pos % n] = b;
+        }
+        bytes.truncate(cut.max(1).min(bytes.len()));
+        if let Ok(text) = std::str::from_utf8(&bytes) {
+            let _ = parse_scene(text, Path::new("fuzz.csv"), "fuzz".into());
+        }
+    }
+
+    /// The same for the map reader, on the hand-made map.
+    #[test]
+    fn map_reader_never_panics(
+        edits in proptest::collection::vec((0usize..6000, 0u8..128), 0..6),
+        cut in 0usize..6000,
+    ) {
+        let path = fixtures().join("hand/map_files/pruned_argoverse_HND_1_vector_map.xml");
+        let mut bytes = std::fs::read(path).unwrap();
+        for (pos, b) in edits {
+            let n = bytes.len();
+            bytes[pos % n] = b;
+        }
+        bytes.truncate(cut.max(1).min(bytes.len()));
+        let _ = parse_map(&bytes, Path::new("fuzz.xml"), City("T".into()));
+    }
+}
