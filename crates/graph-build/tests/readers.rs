@@ -443,6 +443,16 @@ fn malformed_xml() {
 
 // ---------------------------------------------------------------- no panic on any input
 
+/// Overwrites bytes at the given positions (modulo the length), then truncates to `cut` bytes.
+fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8)], cut: usize) -> Vec<u8> {
+    for &(pos, b) in edits {
+        let n = bytes.len();
+        bytes[pos % n] = b;
+    }
+    bytes.truncate(cut.max(1).min(bytes.len()));
+    bytes
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
 
@@ -453,12 +463,7 @@ proptest::proptest! {
         edits in proptest::collection::vec((0usize..2000, 0u8..128), 0..6),
         cut in 0usize..2000,
     ) {
-        let mut bytes = valid_rows().into_bytes();
-        for (pos, b) in edits {
-            let n = bytes.len();
-            bytes[pos % n] = b;
-        }
-        bytes.truncate(cut.max(1).min(bytes.len()));
+        let bytes = mutate(valid_rows().into_bytes(), &edits, cut);
         if let Ok(text) = std::str::from_utf8(&bytes) {
             let _ = parse_scene(text, Path::new("fuzz.csv"), "fuzz".into());
         }
@@ -471,12 +476,7 @@ proptest::proptest! {
         cut in 0usize..6000,
     ) {
         let path = fixtures().join("hand/map_files/pruned_argoverse_HND_1_vector_map.xml");
-        let mut bytes = std::fs::read(path).unwrap();
-        for (pos, b) in edits {
-            let n = bytes.len();
-            bytes[pos % n] = b;
-        }
-        bytes.truncate(cut.max(1).min(bytes.len()));
+        let bytes = mutate(std::fs::read(path).unwrap(), &edits, cut);
         let _ = parse_map(&bytes, Path::new("fuzz.xml"), City("T".into()));
     }
 }
