@@ -6,16 +6,20 @@
 //!    (vector map XML → [`LaneMap`]); [`MapDir`] finds a city's map by the official file name;
 //! 2. **normalise**: [`frame`] (AOI frame, kept actors, unbroken histories) and the lane crop
 //!    [`LaneMap::crop`];
-//! 3. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
+//! 3. **sample cooperative info**: [`coop`] (theta/beta draws seeded by
+//!    [`seeding::sample_rng`], beta re-timing, 2 m path resampling);
+//! 4. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
 //!
 //! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
 
 pub mod argoverse1;
 pub mod atomic_write;
+pub mod coop;
 pub mod error;
 pub mod frame;
 pub mod map;
 pub mod scene;
+pub mod seeding;
 pub mod synth;
 
 pub use error::{Error, Result};

@@ -56,20 +56,9 @@ pub fn network(seed: u64) -> RoadNetwork {
     road_network::build(&mut ChaCha8Rng::seed_from_u64(seed), GRID, GRID)
 }
 
-/// A well-mixed 64-bit seed for scene `index` of data set `seed` (SplitMix64 finaliser).
-fn scene_seed(seed: u64, index: usize) -> u64 {
-    let mut z = seed
-        ^ (index as u64)
-            .wrapping_add(1)
-            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Simulates scene `index` of data set `seed` on `net`: 50 steps at 10 Hz.
 pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
-    let mut rng = ChaCha8Rng::seed_from_u64(scene_seed(seed, index));
+    let mut rng = ChaCha8Rng::seed_from_u64(crate::seeding::mix(&[seed, index as u64]));
     let count = rng.random_range(30..=70);
     let mut vehicles = traffic::spawn(net, count, &mut rng);
     for _ in 0..WARM_UP_STEPS {

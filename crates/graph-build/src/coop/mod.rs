@@ -1,0 +1,6 @@
+//! Simulated cooperative information (SPEC section 2): who transmits what ([`sample`]), the beta
+//! re-timing of their futures ([`retime`]) and the 2 m resampling of paths ([`path`]).
+
+pub mod path;
+pub mod retime;
+pub mod sample;
