@@ -17,6 +17,7 @@ pub mod atomic_write;
 pub mod coop;
 pub mod error;
 pub mod frame;
+pub mod graph;
 pub mod map;
 pub mod scene;
 pub mod seeding;
