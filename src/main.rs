@@ -95,12 +95,14 @@ fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
     )
     .map_err(stdout_error)?;
     for file in scene_files(inputs)? {
-        let map = maps.get(&read_scene(&file)?.city)?; // load the city once, outside the timing
         let t0 = Instant::now();
         let scene = read_scene(&file)?;
+        let read_s = t0.elapsed().as_secs_f64();
+        let map = maps.get(&scene.city)?; // a city's first scene loads its map: not timed
+        let t1 = Instant::now();
         let norm = normalize(&scene);
         let lanes = map.crop(&norm.frame);
-        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let ms = (read_s + t1.elapsed().as_secs_f64()) * 1e3;
         let nodes: usize = lanes
             .iter()
             .map(|&l| map.centerline(l as usize).len() - 1)
