@@ -83,12 +83,14 @@ pub enum Error {
     },
 
     /// Rows of one scene name different cities.
-    #[error("{path}:{line}: city {found:?} differs from {expected:?} given on line 2")]
+    #[error("{path}:{line}: city {found:?} differs from {expected:?} given on line {first_line}")]
     MixedCity {
         /// File at fault.
         path: PathBuf,
         /// 1-based line number.
         line: usize,
+        /// 1-based line of the first data row, which set the city.
+        first_line: usize,
         /// City of the first data row.
         expected: String,
         /// City of this row.

@@ -142,10 +142,11 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
                 }
                 city = Some((row_city, line_no));
             }
-            Some((c, _)) if c != row_city => {
+            Some((c, first_line)) if c != row_city => {
                 return Err(Error::MixedCity {
                     path: path.to_path_buf(),
                     line: line_no,
+                    first_line,
                     expected: c.to_string(),
                     found: row_city.to_string(),
                 })
