@@ -199,6 +199,25 @@ pub enum Error {
         map_city: String,
     },
 
+    /// A built graph breaks an invariant of `docs/graph-format.md` (a bug, reported instead of
+    /// handing a corrupt graph to a model).
+    #[error("graph of scene {scene}: array {array}: {detail}")]
+    InvalidGraph {
+        /// Scene name (or `batch`).
+        scene: String,
+        /// The array at fault, named as in `docs/graph-format.md`.
+        array: String,
+        /// What is wrong.
+        detail: String,
+    },
+
+    /// A folder holds no scene file.
+    #[error("{dir}: no .csv scene file in this folder")]
+    NoScenes {
+        /// Folder searched.
+        dir: PathBuf,
+    },
+
     /// A parameter given by the caller is out of its domain.
     #[error("invalid argument {name}: {detail}")]
     InvalidArgument {

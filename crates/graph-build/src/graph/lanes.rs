@@ -3,6 +3,7 @@
 //! both computed in f64 on the rotated centerline and stored as f32.
 
 use super::dilate::{dilations, Csr};
+use super::left_right::{side_edges, Side};
 use crate::frame::Frame;
 use crate::map::{LaneMap, TurnDirection};
 
@@ -12,8 +13,10 @@ pub const LANE_DILATIONS: usize = 6;
 /// The lane graph of one scene, struct of arrays over lane nodes.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LaneGraph {
-    /// Map lane index of each cropped lane, in crop order.
+    /// Map lane index of each cropped lane, ascending (crop order).
     pub lanes: Vec<u32>,
+    /// Nodes of cropped lane `i` are `first_node[i]..first_node[i + 1]` (length `lanes + 1`).
+    pub first_node: Vec<u32>,
     /// Cropped-lane index (into `lanes`) of each node.
     pub lane_of_node: Vec<u32>,
     /// Segment midpoint, local frame, metres.
@@ -30,6 +33,10 @@ pub struct LaneGraph {
     pub pre: Vec<Csr>,
     /// suc edges (u receives from its next node v), dilation `2^k` at index `k`.
     pub suc: Vec<Csr>,
+    /// Left edges: `u` receives from the nearest node `v` of its left neighbourhood (at most one).
+    pub left: Csr,
+    /// Right edges, likewise.
+    pub right: Csr,
 }
 
 impl LaneGraph {
@@ -39,10 +46,15 @@ impl LaneGraph {
     }
 }
 
-/// Builds the lane nodes and dilated pre/suc edges for the cropped `lanes` (map indices, in crop
-/// order, as [`LaneMap::crop`] returns them). Edges cross into predecessor/successor lanes only
-/// when those are cropped too. An empty crop gives an empty graph.
+/// Builds the lane nodes, dilated pre/suc edges and left/right edges for the cropped `lanes`
+/// (map indices, ascending, as [`LaneMap::crop`] returns them). Edges cross into
+/// predecessor/successor lanes only when those are cropped too. An empty crop gives an empty
+/// graph.
 pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGraph {
+    debug_assert!(
+        lanes.windows(2).all(|w| w[0] < w[1]),
+        "lanes must be ascending"
+    );
     let mut g = LaneGraph {
         lanes: lanes.to_vec(),
         ..LaneGraph::default()
@@ -76,11 +88,7 @@ pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGrap
     first_node.push(g.ctr.len() as u32);
     let n = g.ctr.len();
 
-    // Map lane index -> cropped index.
-    let mut cropped = std::collections::HashMap::with_capacity(lanes.len());
-    for (i, &lane) in lanes.iter().enumerate() {
-        cropped.insert(lane, i);
-    }
+    let cropped = |lane: &u32| lanes.binary_search(lane).ok();
     let (mut pre, mut suc) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for (i, &lane) in lanes.iter().enumerate() {
         let (first, last) = (first_node[i], first_node[i + 1] - 1);
@@ -89,17 +97,20 @@ pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGrap
             suc.push((u, u + 1));
         }
         for j in map.predecessors_of(lane as usize) {
-            if let Some(&j) = cropped.get(j) {
+            if let Some(j) = cropped(j) {
                 pre.push((first, first_node[j + 1] - 1));
             }
         }
         for j in map.successors_of(lane as usize) {
-            if let Some(&j) = cropped.get(j) {
+            if let Some(j) = cropped(j) {
                 suc.push((last, first_node[j]));
             }
         }
     }
     g.pre = dilations(Csr::from_pairs(n, pre), LANE_DILATIONS);
     g.suc = dilations(Csr::from_pairs(n, suc), LANE_DILATIONS);
+    g.first_node = first_node;
+    g.left = side_edges(map, &g, Side::Left);
+    g.right = side_edges(map, &g, Side::Right);
     g
 }
