@@ -5,9 +5,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use graph_build::argoverse1::csv::read_scene;
-use graph_build::{normalize, synth, MapDir};
+use graph_build::coop::sample::{CoopConfig, Mode};
+use graph_build::dataset::{build_file, list_scenes, scene_key};
+use graph_build::graph::build_scene_graph;
+use graph_build::npz::write_npz;
+use graph_build::seeding::sample_rng;
+use graph_build::{normalize, synth, MapDir, Sampling};
 
 #[derive(Parser)]
 #[command(
@@ -20,6 +25,12 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    Eval,
+    Train,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Read scenes with their city maps and print one summary line per scene.
@@ -30,6 +41,46 @@ enum Command {
         /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
         #[arg(long)]
         maps: PathBuf,
+    },
+    /// Build the graph of a scene (or of every scene in a folder) and write it as NumPy .npz.
+    Graph {
+        /// A scene CSV file, or a folder of them.
+        input: PathBuf,
+        /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
+        #[arg(long)]
+        maps: PathBuf,
+        /// Output: FILE.npz for one scene, a folder (one <scene>.npz each) for a folder.
+        #[arg(long, required_unless_present = "time")]
+        out: Option<PathBuf>,
+        /// Sampling rules: eval never draws the AOI and defaults theta to 0 and beta to 1;
+        /// train draws every value not given.
+        #[arg(long, value_enum, default_value_t = ModeArg::Eval)]
+        mode: ModeArg,
+        /// Base seed of the per-scene generators.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Epoch (another epoch, another draw).
+        #[arg(long, default_value_t = 0)]
+        epoch: u64,
+        /// Share of candidate actors that transmit, in [0, 1].
+        #[arg(long)]
+        theta_gt: Option<f64>,
+        /// Share of transmitters that send a trajectory rather than a path, in [0, 1].
+        #[arg(long)]
+        theta_type: Option<f64>,
+        /// Evaluation: the AOI transmits its path.
+        #[arg(long)]
+        theta_aoi: bool,
+        /// Re-timing factor (>= 0) of every cooperative actor.
+        #[arg(long)]
+        beta: Option<f64>,
+        /// Build every scene without writing, then print
+        /// `build_ms median=<x> p95=<y> scenes=<n>` (one thread, map load excluded).
+        #[arg(long)]
+        time: bool,
+        /// Worker threads for a folder (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Generate a synthetic data set in Argoverse 1 format (CSVs + a vector map).
     Synth {
@@ -50,6 +101,38 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Summary { scenes, maps } => summary(&scenes, &maps),
         Command::Synth { out, scenes, seed } => run_synth(&out, scenes, seed),
+        Command::Graph {
+            input,
+            maps,
+            out,
+            mode,
+            seed,
+            epoch,
+            theta_gt,
+            theta_type,
+            theta_aoi,
+            beta,
+            time,
+            threads,
+        } => {
+            let sampling = Sampling {
+                config: CoopConfig {
+                    mode: match mode {
+                        ModeArg::Eval => Mode::Eval,
+                        ModeArg::Train => Mode::Train,
+                    },
+                    theta_gt,
+                    theta_type,
+                    theta_aoi,
+                    beta,
+                },
+                seed,
+                epoch,
+            };
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            run_graph(&input, &maps, out.as_deref(), &sampling, time, threads)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -127,12 +210,7 @@ fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
 }
 
 fn run_synth(out: &Path, scenes: usize, seed: u64) -> graph_build::Result<()> {
-    let bar = indicatif::ProgressBar::new(scenes as u64).with_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} scenes ({elapsed})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message("synth");
+    let bar = progress_bar(scenes, "synth");
     let report = synth::generate(out, scenes, seed, |_| bar.inc(1))?;
     bar.finish_and_clear();
     println!(
@@ -143,4 +221,99 @@ fn run_synth(out: &Path, scenes: usize, seed: u64) -> graph_build::Result<()> {
         report.lanes
     );
     Ok(())
+}
+
+fn run_graph(
+    input: &Path,
+    maps: &Path,
+    out: Option<&Path>,
+    sampling: &Sampling,
+    time: bool,
+    threads: usize,
+) -> graph_build::Result<()> {
+    sampling.config.validate()?;
+    let maps = MapDir::open(maps)?;
+    let files = if input.is_dir() {
+        list_scenes(input)?
+    } else {
+        vec![input.to_path_buf()]
+    };
+    if time {
+        return time_graphs(&files, &maps, sampling);
+    }
+    let out = out.expect("clap requires --out without --time");
+    if !input.is_dir() {
+        return write_npz(out, &build_file(input, &maps, sampling)?.arrays());
+    }
+    std::fs::create_dir_all(out).map_err(|e| graph_build::Error::io(out, e))?;
+    let bar = progress_bar(files.len(), "graph");
+    let results = graph_build::batch::run_indexed(files.len(), threads, |i| {
+        let file = &files[i];
+        let stem = file.file_stem().unwrap_or_default().to_string_lossy();
+        let result = build_file(file, &maps, sampling)
+            .and_then(|g| write_npz(&out.join(format!("{stem}.npz")), &g.arrays()));
+        bar.inc(1);
+        Ok(result.err())
+    })?;
+    bar.finish_and_clear();
+    let failed: Vec<_> = results.into_iter().flatten().collect();
+    for e in &failed {
+        eprintln!("error: {e}");
+    }
+    println!(
+        "wrote {} graphs to {}",
+        files.len() - failed.len(),
+        out.display()
+    );
+    match failed.len() {
+        0 => Ok(()),
+        n => Err(graph_build::Error::InvalidArgument {
+            name: "input",
+            detail: format!("{n} of {} scenes failed (listed above)", files.len()),
+        }),
+    }
+}
+
+/// Builds every scene on this thread and prints the median and p95 build time (ms): CSV read
+/// to finished graph, the first load of each city map excluded.
+fn time_graphs(files: &[PathBuf], maps: &MapDir, sampling: &Sampling) -> graph_build::Result<()> {
+    let mut ms = Vec::with_capacity(files.len());
+    for file in files {
+        let t0 = Instant::now();
+        let scene = read_scene(file)?;
+        let read_s = t0.elapsed().as_secs_f64();
+        let map = maps.get(&scene.city)?; // loaded on first use: not timed
+        let t1 = Instant::now();
+        let mut rng = sample_rng(sampling.seed, sampling.epoch, scene_key(file));
+        let graph = build_scene_graph(&scene, &map, &sampling.config, &mut rng)?;
+        ms.push((read_s + t1.elapsed().as_secs_f64()) * 1e3);
+        std::hint::black_box(graph);
+    }
+    ms.sort_by(f64::total_cmp);
+    println!(
+        "build_ms median={:.3} p95={:.3} scenes={}",
+        quantile(&ms, 0.5),
+        quantile(&ms, 0.95),
+        ms.len()
+    );
+    Ok(())
+}
+
+/// Quantile of sorted values, linear interpolation between closest ranks (NumPy's default).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+fn progress_bar(len: usize, message: &'static str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} scenes ({elapsed}, eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
 }

@@ -8,22 +8,30 @@
 //!    [`LaneMap::crop`];
 //! 3. **sample cooperative info**: [`coop`] (theta/beta draws seeded by
 //!    [`seeding::sample_rng`], beta re-timing, 2 m path resampling);
-//! 4. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
+//! 4. **build graphs**: [`graph`] (lane, actor, path and trajectory graphs, fusion edges) into a
+//!    [`SceneGraph`]; [`dataset`] builds them from files, [`batch`] many at once into a [`Batch`];
+//!    [`npz`] writes them as NumPy archives;
+//! 5. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
 //!
 //! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
 
 pub mod argoverse1;
 pub mod atomic_write;
+pub mod batch;
 pub mod coop;
+pub mod dataset;
 pub mod error;
 pub mod frame;
 pub mod graph;
 pub mod map;
+pub mod npz;
 pub mod scene;
 pub mod seeding;
 pub mod synth;
 
+pub use dataset::{Dataset, Sampling};
 pub use error::{Error, Result};
 pub use frame::{normalize, Frame, KeptActors, Normalized};
+pub use graph::{Batch, SceneGraph};
 pub use map::{LaneMap, MapDir, TurnDirection};
 pub use scene::{City, ObjectType, Scene, TrackId};

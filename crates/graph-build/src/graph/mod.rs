@@ -5,6 +5,7 @@
 //! into a [`scene_graph::SceneGraph`].
 
 pub mod actors;
+pub mod arrays;
 pub mod build;
 pub mod dilate;
 pub mod fusion;
