@@ -19,8 +19,10 @@ pub fn argoverse_dirs() -> (PathBuf, PathBuf, &'static str) {
     }
 }
 
-/// The files of a folder with extension `ext`, sorted.
-pub fn files_with_ext(dir: &std::path::Path, ext: &str) -> Vec<PathBuf> {
+/// The map files of a folder, sorted.
+#[allow(dead_code)] // each bench includes this file; not all of them read maps by file
+pub fn map_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let ext = "xml";
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())

@@ -13,7 +13,7 @@ fn bench(c: &mut Criterion) {
     let (_, map_dir, label) = data::argoverse_dirs();
     let mut g = c.benchmark_group(format!("map_load_{label}"));
     g.sample_size(10);
-    let paths = data::files_with_ext(&map_dir, "xml");
+    let paths = data::map_files(&map_dir);
     for path in paths {
         let map = read_map(&path).unwrap();
         let city = map.city.0.clone();

@@ -12,7 +12,7 @@ mod data;
 
 fn bench(c: &mut Criterion) {
     let (scene_dir, map_dir, label) = data::argoverse_dirs();
-    let files = data::files_with_ext(&scene_dir, "csv");
+    let files = graph_build::dataset::list_scenes(&scene_dir).unwrap();
     let texts: Vec<(std::path::PathBuf, String)> = files
         .iter()
         .map(|p| (p.clone(), std::fs::read_to_string(p).unwrap()))

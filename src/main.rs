@@ -153,13 +153,7 @@ fn scene_files(inputs: &[PathBuf]) -> graph_build::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for input in inputs {
         if input.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(input)
-                .map_err(|e| graph_build::Error::io(input, e))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|x| x == "csv"))
-                .collect();
-            found.sort();
-            files.extend(found);
+            files.extend(list_scenes(input)?);
         } else {
             files.push(input.clone());
         }

@@ -7,11 +7,11 @@ use super::actors::{actor_arrays, cooperative_futures, futures};
 use super::fusion::fusion_edges;
 use super::lanes::{build_lane_graph, LaneGraph};
 use super::paths::build_paths;
-use super::scene_graph::{Edges, Lanes, SceneGraph};
+use super::scene_graph::{Actors, Edges, Lanes, Paths, SceneGraph, Trajs};
 use super::trajs::build_trajs;
 use crate::coop::sample::{draw, CoopConfig, CoopKind};
 use crate::error::{Error, Result};
-use crate::frame::normalize;
+use crate::frame::{normalize, Normalized};
 use crate::map::LaneMap;
 use crate::scene::Scene;
 
@@ -34,22 +34,7 @@ pub fn build_scene_graph(
     }
     let norm = normalize(scene);
     let lane_graph = build_lane_graph(map, &norm.frame, &map.crop(&norm.frame));
-
-    let futures = futures(scene, &norm);
-    let candidates: Vec<bool> = (0..norm.actors.len())
-        .map(|a| futures.is_complete(a))
-        .collect();
-    let coop = draw(&candidates, config, rng)?;
-    let q = cooperative_futures(&futures, &coop.kinds, &coop.beta);
-    let owners = |kind: CoopKind| {
-        let (kinds, q) = (&coop.kinds, &q);
-        (0..kinds.len())
-            .filter(move |&a| kinds[a] == kind)
-            .map(move |a| (a, q[a].as_deref().expect("transmitters have q")))
-    };
-    let paths = build_paths(owners(CoopKind::Path).map(|(a, q)| (a, futures.of(a)[0], q)));
-    let trajs = build_trajs(owners(CoopKind::Trajectory));
-    let actors = actor_arrays(scene, &norm, &futures, &coop.kinds, &q);
+    let (actors, paths, trajs) = cooperative_parts(scene, &norm, config, rng)?;
     let lanes = lane_arrays(lane_graph);
     let fusion = fusion_edges(&actors, &lanes, &paths, &trajs);
     Ok(SceneGraph {
@@ -63,6 +48,32 @@ pub fn build_scene_graph(
         trajs,
         fusion,
     })
+}
+
+/// Samples the cooperative information of a normalised scene and builds the actor, path and
+/// trajectory arrays from it.
+pub fn cooperative_parts(
+    scene: &Scene,
+    norm: &Normalized,
+    config: &CoopConfig,
+    rng: &mut impl Rng,
+) -> Result<(Actors, Paths, Trajs)> {
+    let futures = futures(scene, norm);
+    let candidates: Vec<bool> = (0..norm.actors.len())
+        .map(|a| futures.is_complete(a))
+        .collect();
+    let coop = draw(&candidates, config, rng)?;
+    let q = cooperative_futures(&futures, &coop.kinds, &coop.beta);
+    let owners = |kind: CoopKind| {
+        let (kinds, q) = (&coop.kinds, &q);
+        (0..kinds.len())
+            .filter(move |&a| kinds[a] == kind)
+            .map(move |a| (a, q[a].as_deref().expect("transmitters have q")))
+    };
+    let paths = build_paths(owners(CoopKind::Path).map(|(a, q)| (a, futures.of(a)[0], q)));
+    let trajs = build_trajs(owners(CoopKind::Trajectory));
+    let actors = actor_arrays(scene, norm, &futures, &coop.kinds, &q);
+    Ok((actors, paths, trajs))
 }
 
 /// The lane graph as edge arrays.

@@ -37,7 +37,7 @@ pub enum Method {
 #[derive(Clone, Debug)]
 struct Grid {
     min: [f32; 2],
-    cell_m: f32,
+    inv_cell_m: f32,
     dims: [usize; 2],
     offsets: Vec<u32>,
     items: Vec<u32>,
@@ -61,7 +61,7 @@ impl Grid {
         let dims = [0, 1].map(|k| ((max[k] - min[k]) / cell_m) as usize + 1);
         let mut grid = Grid {
             min,
-            cell_m,
+            inv_cell_m: 1.0 / cell_m,
             dims,
             offsets: vec![0; dims[0] * dims[1] + 1],
             items: vec![0; points.len()],
@@ -81,11 +81,12 @@ impl Grid {
         grid
     }
 
-    /// Cell coordinate along axis `k`, clamped to the grid.
+    /// Cell coordinate along axis `k`, clamped to the grid. (Truncation after clamping at 0 is
+    /// the floor; it avoids a libm `floorf` call on targets without SSE4.1.)
     #[inline]
     fn coord(&self, k: usize, x: f32) -> usize {
-        let c = ((x - self.min[k]) / self.cell_m).floor();
-        c.clamp(0.0, (self.dims[k] - 1) as f32) as usize
+        let c = ((x - self.min[k]) * self.inv_cell_m).max(0.0) as usize;
+        c.min(self.dims[k] - 1)
     }
 
     #[inline]

@@ -1,0 +1,176 @@
+//! The lane graph against LaneGCN's own preprocessing.
+//!
+//! Truth: `tests/fixtures/lanegcn_lane_graphs.tsv`, written by `tools/lanegcn_parity.py`, which
+//! runs uber-research/LaneGCN's real `get_lane_graph`, `dilated_nbrs` and left/right
+//! `preprocess` (with argoverse-api's map queries) on the 69 real scenes and hashes the results.
+//! Every node array and every edge set at every dilation must match bit for bit.
+//!
+//! Two documented differences are handled here, not hidden:
+//! - scene 35: the AOI stands still between steps 18 and 19, so LaneGCN's heading is f32 rounding
+//!   noise and the SPEC decision takes another one. The test builds that scene's lane graph in
+//!   LaneGCN's frame (theta from step 18 whatever the displacement), which is what parity means
+//!   for the lane-graph code.
+//! - scene 36: LaneGCN's centerline rotation goes through the BLAS dgemm kernel; with an FMA kernel
+//!   (the reference machine) one f32 value of `feats` differs from the plain `a*x + b*y` that
+//!   cooptraj evaluates. The non-FMA digest is accepted for that one array (see the tool's
+//!   docstring).
+//!
+//! The fixture scenes run from a plain clone (their cropped maps keep every lane these scenes
+//! crop); all 69 run when `../shared/data` exists.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use graph_build::argoverse1::csv::read_scene;
+use graph_build::dataset::{fnv1a64, list_scenes};
+use graph_build::frame::Frame;
+use graph_build::graph::dilate::Csr;
+use graph_build::graph::lanes::build_lane_graph;
+use graph_build::scene::NOW_STEP;
+use graph_build::{normalize, MapDir, Scene};
+
+/// Documented alternative digests: (scene, column, digest).
+const NON_FMA_DIGESTS: [(&str, &str, &str); 1] = [("36", "feats", "68b15f182be08af9")];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn reference() -> HashMap<String, HashMap<String, String>> {
+    let text =
+        std::fs::read_to_string(root().join("tests/fixtures/lanegcn_lane_graphs.tsv")).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            assert_eq!(f.len(), header.len());
+            let row = header
+                .iter()
+                .zip(&f)
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect();
+            (f[0].to_string(), row)
+        })
+        .collect()
+}
+
+fn hex(h: u64) -> String {
+    format!("{h:016x}")
+}
+
+fn f32_digest(values: &[f32]) -> String {
+    hex(fnv1a64(
+        &values
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    ))
+}
+
+fn edge_digest(csr: &Csr) -> String {
+    let bytes: Vec<u8> = csr
+        .pairs()
+        .flat_map(|(u, v)| {
+            (u as u64)
+                .to_le_bytes()
+                .into_iter()
+                .chain((v as u64).to_le_bytes())
+        })
+        .collect();
+    format!("{}:{}", csr.pairs().count(), hex(fnv1a64(&bytes)))
+}
+
+/// LaneGCN's frame: theta from step 18 whatever the displacement.
+fn lanegcn_frame(scene: &Scene) -> Frame {
+    let now = scene.position(0, NOW_STEP).unwrap();
+    let o = [now[0] as f32, now[1] as f32];
+    let p = scene.position(0, NOW_STEP - 1).unwrap();
+    let (dx, dy) = (p[0] - o[0] as f64, p[1] - o[1] as f64);
+    Frame::new(o, std::f64::consts::PI - dy.atan2(dx))
+}
+
+/// Compares every scene of `scene_dir`; returns how many matched.
+fn check(scene_dir: &Path, map_dir: &Path) -> usize {
+    let reference = reference();
+    let maps = MapDir::open(map_dir).unwrap();
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for file in list_scenes(scene_dir).unwrap() {
+        let scene = read_scene(&file).unwrap();
+        let want = &reference[&scene.name];
+        let map = maps.get(&scene.city).unwrap();
+        let frame = lanegcn_frame(&scene);
+        if scene.name != "35" {
+            assert_eq!(
+                frame,
+                normalize(&scene).frame,
+                "scene {}: the SPEC frame is LaneGCN's",
+                scene.name
+            );
+        }
+        let crop = map.crop(&frame);
+        let g = build_lane_graph(&map, &frame, &crop);
+        let ids: Vec<u8> = crop
+            .iter()
+            .flat_map(|&l| map.lane_ids[l as usize].to_le_bytes())
+            .collect();
+        let mut got: Vec<(String, String)> = vec![
+            ("num_lanes".into(), crop.len().to_string()),
+            ("num_nodes".into(), g.num_nodes().to_string()),
+            ("lane_ids".into(), hex(fnv1a64(&ids))),
+            ("ctrs".into(), f32_digest(g.ctr.as_flattened())),
+            ("feats".into(), f32_digest(g.vec.as_flattened())),
+            ("turn".into(), f32_digest(g.turn.as_flattened())),
+            ("control".into(), f32_digest(&g.control)),
+            ("intersect".into(), f32_digest(&g.intersect)),
+            ("left".into(), edge_digest(&g.left)),
+            ("right".into(), edge_digest(&g.right)),
+        ];
+        for k in 0..6 {
+            got.push((format!("pre{k}"), edge_digest(&g.pre[k])));
+            got.push((format!("suc{k}"), edge_digest(&g.suc[k])));
+        }
+        for (column, value) in got {
+            let accepted = want[&column] == value
+                || NON_FMA_DIGESTS.contains(&(
+                    scene.name.as_str(),
+                    column.as_str(),
+                    value.as_str(),
+                ));
+            if !accepted {
+                failures.push(format!(
+                    "scene {} {column}: got {value}, LaneGCN {}",
+                    scene.name, want[&column]
+                ));
+            }
+        }
+        checked += 1;
+    }
+    assert!(
+        failures.is_empty(),
+        "{} mismatches:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    checked
+}
+
+#[test]
+fn fixture_scenes_match_lanegcn() {
+    let f = root().join("tests/fixtures/argoverse1");
+    assert_eq!(check(&f.join("forecasting"), &f.join("map_files")), 5);
+}
+
+#[test]
+fn all_shared_scenes_match_lanegcn() {
+    let shared = root().join("../shared/data/argoverse1");
+    if !shared.is_dir() {
+        println!("skipped: ../shared/data is absent (the fixture scenes still run)");
+        return;
+    }
+    assert_eq!(
+        check(&shared.join("forecasting"), &shared.join("map_files")),
+        69
+    );
+}

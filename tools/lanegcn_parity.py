@@ -1,0 +1,492 @@
+#!/usr/bin/env python3
+"""Independent lane-graph reference: LaneGCN's own preprocessing run on real Argoverse 1 scenes.
+
+This driver contains no lane-graph logic of its own. It imports and executes, from checkouts given
+on the command line, uber-research/LaneGCN's real code
+
+* ``data.ArgoDataset.__getitem__`` (i.e. ``read_argo_data``, ``get_obj_feats``, ``get_lane_graph``
+  with ``dilated_nbrs(num_scales=6)``), with the config of ``lanegcn.py`` plus the overrides that
+  ``preprocess_data.main()`` applies (``preprocess=False``, ``cross_dist=6``,
+  ``cross_angle=0.5*pi``),
+* the data flow of ``preprocess_data.val()``/``modify()``: ``collate_fn`` -> ``to_numpy`` ->
+  ``to_int16`` (what LaneGCN pickles) -> ``PreprocessDataset`` -> ``from_numpy`` -> ``to_long`` ->
+  ``preprocess(graph, config['cross_dist'])``. Note that ``modify()`` passes only ``cross_dist``,
+  so ``cross_angle`` is ``None`` and the angle mask inside ``preprocess`` is never applied
+  (``config['cross_angle']`` is set but unused); the driver asserts that the checkout still says so,
+
+and argoverse-api's real ``ArgoverseForecastingLoader``, ``load_lane_segments_from_xml`` and
+``ArgoverseMap`` methods. It then hashes what LaneGCN produced and writes one TSV row per scene.
+
+Deviations from running LaneGCN verbatim (all outside the lane-graph computation):
+
+* ``ArgoverseMap`` is replaced by a subclass whose ``__init__`` only builds the centerline index
+  and the hallucinated-bbox index (argoverse-api's own ``build_centerline_index`` and
+  ``build_hallucinated_lane_bbox_index``), because the driveable-area / ground-height rasters are
+  not available. All query methods LaneGCN calls (``get_lane_ids_in_xy_bbox``,
+  ``get_lane_segment_polygon``, ``city_lane_centerlines_dict``) are argoverse-api's, unmodified;
+  only ``get_ground_height_at_xy`` returns NaN (the value the real one gives outside its raster).
+  That z column is dropped by LaneGCN (``polygon[:, :2]``) and the polygon is never used in the
+  graph. The subclass also records the ids passed to ``get_lane_segment_polygon``: LaneGCN calls
+  it exactly once per kept lane, in its lane order, which is how the cropped lane ids (not
+  returned by ``get_lane_graph``) are recovered.
+* ``fractions.gcd`` (removed in Python 3.9, imported by ``lanegcn.py``/``layers.py``) is aliased
+  to ``math.gcd`` so that ``lanegcn.config`` can be imported; nothing here uses it.
+* ``gpu()`` is skipped in the ``modify()`` data flow: everything runs on CPU, with one thread.
+* ``preprocess_data`` calls ``os.umask(0)`` at import; the driver restores the previous umask.
+
+Output format (``tests/fixtures/lanegcn_lane_graphs.tsv``): a ``#`` line naming the commits and
+command, a header line, then one row per scene (numeric order of the file stem). Hashes are FNV-1a
+64 (offset 0xcbf29ce484222325, prime 0x100000001b3) as 16 lowercase hex digits: ``lane_ids`` over
+the cropped lane ids in LaneGCN's order as u64 LE; ``ctrs feats turn control intersect`` over
+LaneGCN's float32 arrays (LE, row-major); each edge column is ``<count>:<hash>`` over the SET of
+LaneGCN's (u, v) pairs (u receives from v), sorted ascending by (u, v), duplicates removed, each
+pair written as u64 LE u then u64 LE v. ``pre0``/``suc0`` are ``graph['pre'][0]``/
+``graph['suc'][0]``, ``pre1..5``/``suc1..5`` the dilations 2, 4, 8, 16, 32, ``left``/``right``
+come from ``preprocess()``.
+
+Reproduce (the commits used for the checked-in fixture are in its first line)::
+
+    # fetch tool: github:uber-research/LaneGCN  -> commit 82e1bcc4206c4752833cae250dd61ad67db9dffb
+    #             github:argoverse/argoverse-api -> commit f886ac54fba9f06f8a7d109eb663c7f501b3aa8e
+    # The mirrors lack a few large blobs (misc/video.mp4, a notebook), so `git archive` and
+    # `git worktree add` fail; extract every blob that is present instead, and record the commit:
+    for r in uber-research+LaneGCN argoverse+argoverse-api; do
+      d=/work/.mirror/$r/repo; n=/work/lanegcn_ref/${r#*+}
+      git --git-dir=$d ls-tree -r HEAD | while read -r mode type hash path; do
+        mkdir -p "$n/$(dirname "$path")"
+        git --git-dir=$d cat-file blob $hash > "$n/$path" 2>/dev/null || rm -f "$n/$path"
+      done
+      git --git-dir=$d rev-parse HEAD > $n/REVISION   # read when the checkout is no git tree
+    done
+    python3.11 -m venv /work/venv-ref && . /work/venv-ref/bin/activate
+    pip install numpy==1.23.5 torch==2.15.0 scipy==1.15.3 pandas==2.3.3 shapely==2.1.2 \
+        matplotlib==3.10.9 opencv-python-headless==4.11.0.86 scikit-image==0.24.0 colour==0.1.5 \
+        descartes==1.1.0 omegaconf==2.4.0 tqdm threadpoolctl==3.8.0
+    python tools/lanegcn_parity.py --lanegcn /work/lanegcn_ref/LaneGCN \
+        --argoverse-api /work/lanegcn_ref/argoverse-api \
+        --scenes ../shared/data/argoverse1/forecasting \
+        --maps ../shared/data/argoverse1/map_files \
+        --out tests/fixtures/lanegcn_lane_graphs.tsv [--time] [--dump 35 /tmp/35.json]
+
+numpy < 1.24 is needed because LaneGCN uses ``np.bool``; every other import (cv2, skimage, tqdm,
+omegaconf via argoverse-api's map module) is only needed so the real modules import unmodified;
+threadpoolctl only names numpy's BLAS kernel in the header line.
+
+BLAS caveat: LaneGCN rotates centerlines with ``np.matmul(rot, (centerline - orig).T)`` in float64,
+which numpy hands to OpenBLAS dgemm. An FMA kernel (SkylakeX, Haswell: the default on current
+x86-64) computes each coordinate as ``fma(r[j,1], dy, r[j,0] * dx)``; a non-FMA kernel (e.g.
+``OPENBLAS_CORETYPE=Prescott`` or ``Sandybridge``) as ``r[j,0] * dx + r[j,1] * dy``. The float64
+values differ in ~25% of coordinates, but after LaneGCN's float32 casts only ONE value of the 69
+scenes differs: scene 36, ``feats`` node 693 y (-0.0009498584 with FMA, -0.00094985845 without),
+so scene 36's ``feats`` hash is ``a56ef38b33bf450e`` with an FMA kernel and ``68b15f182be08af9``
+without. The header line names the kernel that produced the file.
+
+Data facts worth knowing (printed to stderr by the run): in scene 35 the AGENT does not move between
+steps 18 and 19, so LaneGCN's heading ``pi - arctan2(traj[18] - orig)`` comes from the float32
+rounding of ``orig`` alone (step 18 - orig = (-3.53e-05, -3.53e-05), theta = 5.498038439878284).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import fractions  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Dict, List, Optional, Sequence, Tuple  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+FNV_OFFSET = 0xCBF29CE484222325
+FNV_PRIME = 0x100000001B3
+MASK64 = (1 << 64) - 1
+NUM_SCALES = 6
+COLUMNS = (
+    ["scene", "num_lanes", "num_nodes", "lane_ids", "ctrs", "feats", "turn"]
+    + ["control", "intersect"]
+    + [f"pre{i}" for i in range(NUM_SCALES)]
+    + [f"suc{i}" for i in range(NUM_SCALES)]
+    + ["left", "right"]
+)
+# Keys that preprocess_data.val() stores per scene.
+STORE_KEYS = ["idx", "city", "feats", "ctrs", "orig", "theta", "rot"]
+STORE_KEYS += ["gt_preds", "has_preds", "graph"]
+
+
+def fnv1a64(data: bytes) -> str:
+    """FNV-1a 64 of ``data`` as 16 lowercase hex digits."""
+    h = FNV_OFFSET
+    for b in data:
+        h = ((h ^ b) * FNV_PRIME) & MASK64
+    return f"{h:016x}"
+
+
+def f32_bytes(a: np.ndarray) -> bytes:
+    """The float32 little-endian row-major bytes of a LaneGCN array (must already be float32)."""
+    assert a.dtype == np.float32, a.dtype
+    return np.ascontiguousarray(a).astype("<f4", copy=False).tobytes()
+
+
+def edge_set(u: Any, v: Any) -> np.ndarray:
+    """LaneGCN's (u, v) edge arrays as a sorted, duplicate-free [E, 2] int64 array."""
+    u = np.asarray(u).astype(np.int64).reshape(-1)
+    v = np.asarray(v).astype(np.int64).reshape(-1)
+    assert len(u) == len(v)
+    if len(u) == 0:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.stack([u, v], 1), axis=0)
+
+
+def edge_cell(pairs: np.ndarray) -> str:
+    return f"{len(pairs)}:{fnv1a64(np.ascontiguousarray(pairs).astype('<u8').tobytes())}"
+
+
+def blas_kernel() -> str:
+    """numpy's BLAS and its kernel (e.g. 'openblas 0.3.20 SkylakeX'), via threadpoolctl."""
+    try:
+        import threadpoolctl
+    except ImportError:
+        return "unknown"
+    for info in threadpoolctl.threadpool_info():
+        if info.get("user_api") == "blas" and "numpy" in info.get("filepath", ""):
+            arch = info.get("architecture") or "?"
+            return f"{info.get('internal_api')} {info.get('version')} {arch}"
+    return "unknown"
+
+
+def git_commit(path: Path) -> str:
+    """Commit of a checkout, if it is a git work tree; else the REVISION file or 'unknown'."""
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(path), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        rev = path / "REVISION"
+        return rev.read_text().strip() if rev.exists() else "unknown"
+
+
+class LaneGCN:
+    """Imports LaneGCN and argoverse-api from their checkouts and runs LaneGCN's preprocessing."""
+
+    def __init__(self, lanegcn: Path, argoverse_api: Path, scenes: Path, maps: Path) -> None:
+        sys.path.insert(0, str(argoverse_api))
+        sys.path.insert(0, str(lanegcn))
+        if not hasattr(fractions, "gcd"):  # removed in Python 3.9; lanegcn.py imports it
+            fractions.gcd = math.gcd  # type: ignore[attr-defined]
+        warnings.filterwarnings("ignore", category=DeprecationWarning)  # np.bool
+        import torch
+
+        torch.set_num_threads(1)
+        self.torch = torch
+        umask = os.umask(0o022)
+        os.umask(umask)
+        import data as lanegcn_data  # LaneGCN/data.py
+        import lanegcn as lanegcn_model  # LaneGCN/lanegcn.py (for its config only)
+        import preprocess_data  # LaneGCN/preprocess_data.py
+
+        os.umask(umask)  # preprocess_data sets os.umask(0) at import
+        from argoverse.data_loading import argoverse_forecasting_loader
+        from argoverse.map_representation.map_api import ArgoverseMap
+
+        self.data = lanegcn_data
+        self.pp = preprocess_data
+        self.loader_module = argoverse_forecasting_loader
+        self._check_preprocess_call(Path(preprocess_data.__file__))
+
+        class RasterlessArgoverseMap(ArgoverseMap):  # type: ignore[misc, valid-type]
+            """argoverse-api's ArgoverseMap without the (absent) rasters; records polygon calls."""
+
+            def __init__(self, root: Path) -> None:
+                self.root = root
+                self.city_name_to_city_id_dict = {"PIT": 10314, "MIA": 10316}
+                self.render_window_radius = 150
+                self.im_scale_factor = 50
+                self.city_lane_centerlines_dict = self.build_centerline_index()
+                (
+                    self.city_halluc_bbox_table,
+                    self.city_halluc_tableidx_to_laneid_map,
+                ) = self.build_hallucinated_lane_bbox_index()
+                self.polygon_calls: List[int] = []
+
+            def get_ground_height_at_xy(
+                self, point_cloud: np.ndarray, city_name: str
+            ) -> np.ndarray:
+                return np.full((point_cloud.shape[0],), np.nan)
+
+            def get_lane_segment_polygon(self, lane_segment_id: int, city_name: str) -> np.ndarray:
+                self.polygon_calls.append(lane_segment_id)
+                return super().get_lane_segment_polygon(lane_segment_id, city_name)
+
+        self.am = RasterlessArgoverseMap(maps)
+        lanegcn_data.ArgoverseMap = lambda: self.am  # what ArgoDataset.__init__ instantiates
+
+        config = dict(lanegcn_model.config)
+        # The overrides of preprocess_data.main():
+        config["preprocess"] = False
+        config["val_workers"] = 32
+        config["workers"] = 32
+        config["cross_dist"] = 6
+        config["cross_angle"] = 0.5 * np.pi
+        self.config = config
+        # preprocess_data.val() uses train=False (rot_aug is False either way).
+        self.dataset = lanegcn_data.ArgoDataset(str(scenes), config, train=False)
+        self.index = {p.stem: i for i, p in enumerate(self.dataset.avl.seq_list)}
+
+    @staticmethod
+    def _check_preprocess_call(path: Path) -> None:
+        """Fail loudly if the checkout's preprocess_data no longer uses the config assumed here."""
+        src = path.read_text()
+        for needle in (
+            "config['cross_dist'] = 6",
+            "config['cross_angle'] = 0.5 * np.pi",
+            "preprocess(to_long(gpu(data[j])), config['cross_dist'])",
+        ):
+            assert needle in src, f"{path} does not contain {needle!r}"
+
+    def scenes(self) -> List[str]:
+        return sorted(self.index, key=lambda s: (len(s), s))
+
+    def core(self, idx: int) -> Tuple[Dict[str, Any], Dict[str, Any]]:
+        """The timed part: read + obj feats + lane graph (+ dilations) + left/right."""
+        data = self.dataset.read_argo_data(idx)
+        data = self.dataset.get_obj_feats(data)
+        data["graph"] = self.dataset.get_lane_graph(data)
+        graph = data["graph"]
+        pgraph = {k: graph[k] for k in ["lane_idcs", "ctrs", "pre_pairs", "suc_pairs"]}
+        pgraph.update({k: graph[k] for k in ["left_pairs", "right_pairs", "feats"]})
+        pgraph["idx"] = idx
+        pgraph = self.pp.to_long(self.data.from_numpy(pgraph))
+        out = self.pp.preprocess(pgraph, self.config["cross_dist"])
+        return data, out
+
+    def run(self, scene: str) -> Dict[str, Any]:
+        """LaneGCN's full val() + modify() data flow for one scene (CPU, no gpu())."""
+        idx = self.index[scene]
+        self.am.polygon_calls = []
+        item = self.dataset[idx]  # ArgoDataset.__getitem__
+        lane_ids = list(self.am.polygon_calls)
+        lanes = self.am.city_lane_centerlines_dict[item["city"]]
+        sizes = np.bincount(item["graph"]["lane_idcs"], minlength=len(lane_ids))
+        assert sizes.tolist() == [len(lanes[i].centerline) - 1 for i in lane_ids], scene
+        agent_pre = np.asarray(item["trajs"][0][18] - item["orig"])  # LaneGCN's heading vector
+        batch = self.data.collate_fn([item])
+        store = {k: self.pp.to_numpy(batch[k][0]) for k in STORE_KEYS}
+        store["graph"] = self.pp.to_int16(store["graph"])
+        pds = self.pp.PreprocessDataset([store], self.config, train=False)
+        pgraph = self.data.from_numpy([pds[0]])[0]  # DataLoader(collate_fn=from_numpy)
+        out = self.pp.preprocess(self.pp.to_long(pgraph), self.config["cross_dist"])
+        store["graph"]["left"] = out["left"]
+        store["graph"]["right"] = out["right"]
+        store["lane_ids"] = lane_ids
+        store["agent_pre"] = agent_pre
+        return store
+
+    def time_scene(self, scene: str, repeat: int) -> List[float]:
+        idx = self.index[scene]
+        ms = []
+        for _ in range(repeat):
+            self.loader_module._read_csv.cache_clear()  # the CSV read is part of the time
+            t0 = time.perf_counter()
+            self.core(idx)
+            ms.append((time.perf_counter() - t0) * 1e3)
+        return ms
+
+
+def summarize(store: Dict[str, Any]) -> Dict[str, str]:
+    g = store["graph"]
+    lane_ids = store["lane_ids"]
+    num_lanes = int(g["lane_idcs"][-1]) + 1
+    assert num_lanes == len(lane_ids), (num_lanes, len(lane_ids))
+    assert g["num_nodes"] == len(g["ctrs"]) == len(g["lane_idcs"])
+    assert g["num_nodes"] < 2**15, "int16 storage would wrap"
+    row = {
+        "num_lanes": str(num_lanes),
+        "num_nodes": str(int(g["num_nodes"])),
+        "lane_ids": fnv1a64(np.asarray(lane_ids, "<u8").tobytes()),
+    }
+    for key in ["ctrs", "feats", "turn", "control", "intersect"]:
+        row[key] = fnv1a64(f32_bytes(g[key]))
+    for key in ["pre", "suc"]:
+        assert len(g[key]) == NUM_SCALES
+        for i, nbr in enumerate(g[key]):
+            row[f"{key}{i}"] = edge_cell(edge_set(nbr["u"], nbr["v"]))
+    for key in ["left", "right"]:
+        row[key] = edge_cell(edge_set(g[key]["u"], g[key]["v"]))
+    return row
+
+
+def dump(store: Dict[str, Any], path: Path) -> None:
+    """All arrays and edge lists of one scene as JSON (float32 values written exactly)."""
+    g = store["graph"]
+
+    def lst(a: Any) -> Any:
+        return np.asarray(a).tolist()
+
+    out: Dict[str, Any] = {
+        "city": store["city"],
+        "orig": lst(store["orig"]),
+        "theta": float(store["theta"]),
+        "rot": lst(store["rot"]),
+        "lane_ids": [int(x) for x in store["lane_ids"]],
+        "num_nodes": int(g["num_nodes"]),
+        "lane_idcs": lst(g["lane_idcs"]),
+    }
+    for key in ["ctrs", "feats", "turn", "control", "intersect"]:
+        out[key] = lst(g[key])
+    for key in ["pre_pairs", "suc_pairs", "left_pairs", "right_pairs"]:
+        out[key] = lst(g[key])
+    for key in ["pre", "suc"]:
+        for i, nbr in enumerate(g[key]):
+            out[f"{key}{i}_raw"] = [lst(nbr["u"]), lst(nbr["v"])]
+            out[f"{key}{i}"] = lst(edge_set(nbr["u"], nbr["v"]))
+    for key in ["left", "right"]:
+        out[f"{key}_raw"] = [lst(g[key]["u"]), lst(g[key]["v"])]
+        out[key] = lst(edge_set(g[key]["u"], g[key]["v"]))
+    path.write_text(json.dumps(out))
+
+
+def diagnostics(ref: LaneGCN, store: Dict[str, Any]) -> List[str]:
+    """Things a reimplementation must get right or may trip on (printed to stderr only)."""
+    torch = ref.torch
+    g = store["graph"]
+    notes = []
+    pre = store["agent_pre"]
+    if math.hypot(pre[0], pre[1]) < 0.01:
+        notes.append(f"AGENT step 18 - orig = {pre.tolist()}: theta {float(store['theta'])!r}")
+    for key in ["ctrs", "feats"]:
+        if not np.isfinite(g[key]).all():
+            notes.append(f"non-finite {key}")
+    zero = int((np.abs(g["feats"]).sum(1) == 0).sum())
+    if zero:
+        notes.append(f"{zero} zero-length segments")
+    lanes = ref.am.city_lane_centerlines_dict[store["city"]]
+    for lid in store["lane_ids"]:
+        for what in ["predecessors", "successors"]:
+            ids = getattr(lanes[lid], what) or []
+            if len(set(ids)) != len(ids):
+                notes.append(f"lane {lid} has duplicate {what} {ids}")
+            if lid in ids:
+                notes.append(f"lane {lid} is in its own {what}")
+    for key in ["pre", "suc"]:
+        n_raw = len(g[key][0]["u"])
+        n_set = len(edge_set(g[key][0]["u"], g[key][0]["v"]))
+        if n_raw != n_set:
+            notes.append(f"{key}0 has {n_raw - n_set} duplicate pairs")
+    # torch.min ties: rows of LaneGCN's masked distance matrix whose minimum (< cross_dist) is
+    # attained more than once, so that the v it picks depends on min()'s tie rule.
+    lane_idcs = torch.from_numpy(g["lane_idcs"].astype(np.int64))
+    num_lanes = int(lane_idcs[-1]) + 1
+
+    def lane_mat(key: str) -> Any:
+        pairs = torch.from_numpy(g[key].astype(np.int64)).reshape(-1, 2)
+        m = torch.zeros(num_lanes, num_lanes)
+        m[pairs[:, 0], pairs[:, 1]] = 1
+        return m
+
+    ctrs = torch.from_numpy(g["ctrs"])
+    dist = ctrs.unsqueeze(1) - ctrs.unsqueeze(0)
+    dist = torch.sqrt((dist**2).sum(2))
+    pre, suc = lane_mat("pre_pairs"), lane_mat("suc_pairs")
+    for side in ["left", "right"]:
+        if len(g[f"{side}_pairs"]) == 0:
+            continue
+        mat = lane_mat(f"{side}_pairs")
+        mat = (torch.matmul(mat, pre) + torch.matmul(mat, suc) + mat) > 0.5
+        ok = mat[lane_idcs.view(-1, 1), lane_idcs.view(1, -1)]
+        d = torch.where(ok, dist, torch.full_like(dist, 1e6))
+        mn = d.min(1).values
+        ties = ((d == mn.view(-1, 1)).sum(1) > 1) & (mn < ref.config["cross_dist"])
+        if bool(ties.any()):
+            rows = torch.nonzero(ties).view(-1).tolist()
+            notes.append(f"{side}: torch.min ties (< cross_dist) in rows {rows}")
+    return notes
+
+
+def main(argv: Optional[Sequence[str]] = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lanegcn", type=Path, required=True, help="LaneGCN checkout")
+    ap.add_argument("--argoverse-api", type=Path, required=True, help="argoverse-api checkout")
+    ap.add_argument("--scenes", type=Path, required=True, help="folder of forecasting CSVs")
+    ap.add_argument("--maps", type=Path, required=True, help="folder of the AV1 map files")
+    ap.add_argument("--out", type=Path, help="TSV to write (default: stdout)")
+    ap.add_argument("--scene", action="append", help="only these scenes (file stems)")
+    ap.add_argument("--dump", nargs=2, metavar=("SCENE", "OUT_JSON"), help="dump one scene")
+    ap.add_argument("--time", action="store_true", help="time the core per scene")
+    ap.add_argument("--repeat", type=int, default=5, help="timing repetitions per scene")
+    ap.add_argument("--lanegcn-commit", help="override the LaneGCN commit in the header")
+    ap.add_argument("--argoverse-commit", help="override the argoverse-api commit in the header")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    ref = LaneGCN(args.lanegcn, args.argoverse_api, args.scenes, args.maps)
+    print(f"maps + imports loaded in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+
+    if args.dump:
+        scene, path = args.dump
+        dump(ref.run(scene), Path(path))
+        print(f"wrote {path}", file=sys.stderr)
+        return
+
+    scenes = args.scene or ref.scenes()
+    rows = []
+    nodes = []
+    for scene in scenes:
+        store = ref.run(scene)
+        row = summarize(store)
+        row["scene"] = scene
+        rows.append(row)
+        nodes.append(int(row["num_nodes"]))
+        for note in diagnostics(ref, store):
+            print(f"{scene}: {note}", file=sys.stderr)
+    print(
+        f"{len(rows)} scenes; num_nodes min/median/max = "
+        f"{min(nodes)}/{float(np.median(nodes)):g}/{max(nodes)}",
+        file=sys.stderr,
+    )
+
+    lc = args.lanegcn_commit or git_commit(args.lanegcn)
+    ac = args.argoverse_commit or git_commit(args.argoverse_api)
+    cmd = "python tools/lanegcn_parity.py --lanegcn LaneGCN --argoverse-api argoverse-api"
+    cmd += " --scenes ../shared/data/argoverse1/forecasting"
+    cmd += (
+        " --maps ../shared/data/argoverse1/map_files --out tests/fixtures/lanegcn_lane_graphs.tsv"
+    )
+    lines = [
+        f"# LaneGCN preprocessing reference; uber-research/LaneGCN@{lc}"
+        f" argoverse/argoverse-api@{ac}; torch {ref.torch.__version__.split('+')[0]}"
+        f" numpy {np.__version__} (BLAS {blas_kernel()}, OPENBLAS_CORETYPE="
+        f"{os.environ.get('OPENBLAS_CORETYPE', 'unset')}); command: {cmd}",
+        "\t".join(COLUMNS),
+    ]
+    lines += ["\t".join(row[c] for c in COLUMNS) for row in rows]
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        args.out.write_text(text)
+    else:
+        sys.stdout.write(text)
+
+    if args.time:
+        per_scene = [float(np.median(ref.time_scene(s, args.repeat))) for s in scenes]
+        print(
+            f"LaneGCN core ms/scene (median of {args.repeat} per scene, 1 thread): "
+            f"median {np.median(per_scene):.1f}, p95 {np.percentile(per_scene, 95):.1f}, "
+            f"max {max(per_scene):.1f}",
+            file=sys.stderr,
+        )
+
+
+if __name__ == "__main__":
+    main()
