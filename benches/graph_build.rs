@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graph_build::argoverse1::csv::parse_scene;
-use graph_build::batch::build_batch;
+use graph_build::batch::{build_batch, build_graphs};
 use graph_build::coop::sample::{CoopConfig, Mode};
 use graph_build::dataset::scene_key;
 use graph_build::graph::build::{cooperative_parts, lane_arrays};
@@ -18,7 +18,7 @@ use graph_build::graph::build_scene_graph;
 use graph_build::graph::fusion::fusion_edges;
 use graph_build::graph::lanes::build_lane_graph;
 use graph_build::seeding::sample_rng;
-use graph_build::{normalize, Dataset, MapDir, Sampling};
+use graph_build::{normalize, Batch, Dataset, MapDir, Sampling};
 
 #[path = "data.rs"]
 mod data;
@@ -148,7 +148,14 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("batch64_threads{threads}"), |b| {
             b.iter(|| black_box(build_batch(&ds, &indices, &sampling, threads).unwrap()))
         });
+        g.bench_function(format!("graphs64_threads{threads}"), |b| {
+            b.iter(|| black_box(build_graphs(&ds, &indices, &sampling, threads).unwrap()))
+        });
     }
+    let graphs = build_graphs(&ds, &indices, &sampling, 1).unwrap();
+    g.bench_function("collate64", |b| {
+        b.iter(|| black_box(Batch::collate(&graphs)))
+    });
     g.finish();
 }
 

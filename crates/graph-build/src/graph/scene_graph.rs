@@ -307,104 +307,16 @@ pub struct Batch {
 
 impl Batch {
     /// Concatenates graphs: node arrays are appended and every edge index and owner index is
-    /// shifted by the node counts of the graphs before it.
+    /// shifted by the node counts of the graphs before it. Runs on the calling thread.
     pub fn collate(graphs: &[SceneGraph]) -> Batch {
-        let mut ptr = vec![NodeCounts::default()];
-        for g in graphs {
-            let (last, c) = (ptr[ptr.len() - 1], g.counts());
-            ptr.push(NodeCounts {
-                actor: last.actor + c.actor,
-                lane: last.lane + c.lane,
-                path: last.path + c.path,
-                traj: last.traj + c.traj,
-            });
-        }
-        let off = |b: usize| ptr[b];
-        let cat = |f: &dyn Fn(&SceneGraph) -> &Edges,
-                   src: fn(NodeCounts) -> usize,
-                   dst: fn(NodeCounts) -> usize| {
-            Edges::concat(
-                graphs
-                    .iter()
-                    .enumerate()
-                    .map(|(b, g)| (f(g), src(off(b)) as i64, dst(off(b)) as i64)),
-            )
-        };
-        let (a, l, p, t): (fn(NodeCounts) -> usize, _, _, _) = (
-            |c: NodeCounts| c.actor,
-            |c: NodeCounts| c.lane,
-            |c: NodeCounts| c.path,
-            |c: NodeCounts| c.traj,
-        );
-        let levels =
-            |n: usize, f: &dyn Fn(&SceneGraph, usize) -> &Edges, o: fn(NodeCounts) -> usize| {
-                (0..n).map(|k| cat(&|g| f(g, k), o, o)).collect::<Vec<_>>()
-            };
-        let lane_levels = graphs.first().map_or(0, |g| g.lanes.pre.len());
-        let path_levels = graphs.first().map_or(0, |g| g.paths.pre.len());
-        let shifted = |f: &dyn Fn(&SceneGraph) -> &[i64], o: fn(NodeCounts) -> usize| {
-            let mut out = Vec::new();
-            for (b, g) in graphs.iter().enumerate() {
-                out.extend(f(g).iter().map(|&v| v + o(off(b)) as i64));
-            }
-            out
-        };
-        macro_rules! gather {
-            ($($field:ident).+) => {
-                graphs.iter().flat_map(|g| g.$($field).+.iter().cloned()).collect()
-            };
-        }
-        Batch {
-            names: graphs.iter().map(|g| g.name.clone()).collect(),
-            cities: graphs.iter().map(|g| g.city.clone()).collect(),
-            origin: graphs.iter().map(|g| g.origin).collect(),
-            rotation: graphs.iter().map(|g| g.rotation).collect(),
-            actors: Actors {
-                ids: gather!(actors.ids),
-                pos: gather!(actors.pos),
-                seq: gather!(actors.seq),
-                is_aoi: gather!(actors.is_aoi),
-                kind: gather!(actors.kind),
-                gt_future: gather!(actors.gt_future),
-                gt_valid: gather!(actors.gt_valid),
-            },
-            lanes: Lanes {
-                ctr: gather!(lanes.ctr),
-                vec: gather!(lanes.vec),
-                turn: gather!(lanes.turn),
-                control: gather!(lanes.control),
-                intersect: gather!(lanes.intersect),
-                pre: levels(lane_levels, &|g, k| &g.lanes.pre[k], l),
-                suc: levels(lane_levels, &|g, k| &g.lanes.suc[k], l),
-                left: cat(&|g| &g.lanes.left, l, l),
-                right: cat(&|g| &g.lanes.right, l, l),
-            },
-            paths: Paths {
-                pos: gather!(paths.pos),
-                vec: gather!(paths.vec),
-                owner: shifted(&|g| &g.paths.owner, a),
-                pre: levels(path_levels, &|g, k| &g.paths.pre[k], p),
-                suc: levels(path_levels, &|g, k| &g.paths.suc[k], p),
-            },
-            trajs: Trajs {
-                pos: gather!(trajs.pos),
-                t: gather!(trajs.t),
-                owner: shifted(&|g| &g.trajs.owner, a),
-            },
-            fusion: Fusion {
-                l2p: cat(&|g| &g.fusion.l2p, l, p),
-                p2a: cat(&|g| &g.fusion.p2a, p, a),
-                a2l: cat(&|g| &g.fusion.a2l, a, l),
-                t2l: cat(&|g| &g.fusion.t2l, t, l),
-                l2a: cat(&|g| &g.fusion.l2a, l, a),
-                a2a: cat(&|g| &g.fusion.a2a, a, a),
-                t2a: cat(&|g| &g.fusion.t2a, t, a),
-            },
-            actor_ptr: ptr.iter().map(|c| c.actor as i64).collect(),
-            lane_ptr: ptr.iter().map(|c| c.lane as i64).collect(),
-            path_ptr: ptr.iter().map(|c| c.path as i64).collect(),
-            traj_ptr: ptr.iter().map(|c| c.traj as i64).collect(),
-        }
+        collate(graphs, false)
+    }
+
+    /// [`Batch::collate`] with the lane arrays concatenated on a second thread of the current
+    /// rayon pool. Call it only inside `ThreadPool::install` (outside, rayon would start its
+    /// global pool); [`crate::batch::build_batch`] does.
+    pub fn collate_in_pool(graphs: &[SceneGraph]) -> Batch {
+        collate(graphs, true)
     }
 
     /// Number of graphs.
@@ -492,6 +404,120 @@ impl Batch {
         }
         Ok(())
     }
+}
+
+fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
+    let mut ptr = vec![NodeCounts::default()];
+    for g in graphs {
+        let (last, c) = (ptr[ptr.len() - 1], g.counts());
+        ptr.push(NodeCounts {
+            actor: last.actor + c.actor,
+            lane: last.lane + c.lane,
+            path: last.path + c.path,
+            traj: last.traj + c.traj,
+        });
+    }
+    let ptr = &ptr;
+    let (a, l, p, t): (fn(NodeCounts) -> usize, _, _, _) = (
+        |c: NodeCounts| c.actor,
+        |c: NodeCounts| c.lane,
+        |c: NodeCounts| c.path,
+        |c: NodeCounts| c.traj,
+    );
+    // One edge set of every graph, shifted by the source and target node type's offsets.
+    let cat = move |f: &dyn Fn(&SceneGraph) -> &Edges,
+                    src: fn(NodeCounts) -> usize,
+                    dst: fn(NodeCounts) -> usize| {
+        Edges::concat(
+            graphs
+                .iter()
+                .zip(ptr.iter())
+                .map(|(g, &o)| (f(g), src(o) as i64, dst(o) as i64)),
+        )
+    };
+    let levels = move |f: &dyn Fn(&SceneGraph) -> &[Edges], o: fn(NodeCounts) -> usize| {
+        let n = graphs.first().map_or(0, |g| f(g).len());
+        (0..n).map(|k| cat(&|g| &f(g)[k], o, o)).collect::<Vec<_>>()
+    };
+    let shifted = move |f: &dyn Fn(&SceneGraph) -> &[i64], o: fn(NodeCounts) -> usize| {
+        let mut out = Vec::new();
+        for (g, &c) in graphs.iter().zip(ptr.iter()) {
+            out.extend(f(g).iter().map(|&v| v + o(c) as i64));
+        }
+        out
+    };
+    macro_rules! gather {
+        ($($field:ident).+) => {
+            graphs.iter().flat_map(|g| g.$($field).+.iter().cloned()).collect()
+        };
+    }
+    let pre = move || levels(&|g| &g.lanes.pre, l);
+    let suc = move || levels(&|g| &g.lanes.suc, l);
+    let lane_nodes = move || Lanes {
+        ctr: gather!(lanes.ctr),
+        vec: gather!(lanes.vec),
+        turn: gather!(lanes.turn),
+        control: gather!(lanes.control),
+        intersect: gather!(lanes.intersect),
+        pre: Vec::new(),
+        suc: Vec::new(),
+        left: cat(&|g| &g.lanes.left, l, l),
+        right: cat(&|g| &g.lanes.right, l, l),
+    };
+    let fusion = move || Fusion {
+        l2p: cat(&|g| &g.fusion.l2p, l, p),
+        p2a: cat(&|g| &g.fusion.p2a, p, a),
+        a2l: cat(&|g| &g.fusion.a2l, a, l),
+        t2l: cat(&|g| &g.fusion.t2l, t, l),
+        l2a: cat(&|g| &g.fusion.l2a, l, a),
+        a2a: cat(&|g| &g.fusion.a2a, a, a),
+        t2a: cat(&|g| &g.fusion.t2a, t, a),
+    };
+    let rest = move || Batch {
+        names: graphs.iter().map(|g| g.name.clone()).collect(),
+        cities: graphs.iter().map(|g| g.city.clone()).collect(),
+        origin: graphs.iter().map(|g| g.origin).collect(),
+        rotation: graphs.iter().map(|g| g.rotation).collect(),
+        actors: Actors {
+            ids: gather!(actors.ids),
+            pos: gather!(actors.pos),
+            seq: gather!(actors.seq),
+            is_aoi: gather!(actors.is_aoi),
+            kind: gather!(actors.kind),
+            gt_future: gather!(actors.gt_future),
+            gt_valid: gather!(actors.gt_valid),
+        },
+        lanes: Lanes::default(),
+        paths: Paths {
+            pos: gather!(paths.pos),
+            vec: gather!(paths.vec),
+            owner: shifted(&|g| &g.paths.owner, a),
+            pre: levels(&|g| &g.paths.pre, p),
+            suc: levels(&|g| &g.paths.suc, p),
+        },
+        trajs: Trajs {
+            pos: gather!(trajs.pos),
+            t: gather!(trajs.t),
+            owner: shifted(&|g| &g.trajs.owner, a),
+        },
+        fusion: Fusion::default(),
+        actor_ptr: ptr.iter().map(|c| c.actor as i64).collect(),
+        lane_ptr: ptr.iter().map(|c| c.lane as i64).collect(),
+        path_ptr: ptr.iter().map(|c| c.path as i64).collect(),
+        traj_ptr: ptr.iter().map(|c| c.traj as i64).collect(),
+    };
+    // Five pieces of similar size; in a pool, work stealing spreads them over the threads.
+    let ((pre, suc), (lanes, (fusion, mut batch))) = if parallel {
+        rayon::join(
+            || rayon::join(pre, suc),
+            || rayon::join(lane_nodes, || rayon::join(fusion, rest)),
+        )
+    } else {
+        ((pre(), suc()), (lane_nodes(), (fusion(), rest())))
+    };
+    batch.lanes = Lanes { pre, suc, ..lanes };
+    batch.fusion = fusion;
+    batch
 }
 
 fn invalid(scene: &str, array: &str, detail: String) -> Error {
