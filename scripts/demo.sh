@@ -13,3 +13,9 @@ echo "== synthetic data set: 20 scenes, seed 0, in demo/ =="
 
 echo "== bundled real Argoverse 1 scenes (tests/fixtures) =="
 "$bin" summary tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files
+
+echo "== graphs of the bundled real scenes (training-mode draws, seed 0) -> demo/graphs/*.npz =="
+"$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
+    --mode train --seed 0 --out demo/graphs
+"$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
+    --mode train --time

@@ -237,7 +237,7 @@ fn fusion_edges_match_brute_force_on_real_scenes() {
                 let g = ds.get(i, &Sampling { epoch, ..train() }).unwrap();
                 g.validate().unwrap();
                 check_fusion_against_brute_force(&g);
-                for (k, (_, e)) in g.fusion.named().iter().enumerate() {
+                for (k, (_, e, _, _)) in g.fusion.named().iter().enumerate() {
                     edges[k] += e.len();
                 }
                 checked += 1;

@@ -108,7 +108,7 @@ fn parts<'a>(
     out.push(xy("traj_pos", &t.pos));
     out.push(arr("traj_t", vec![t.t.len()], Data::F32(&t.t)));
     out.push(arr("traj_owner", vec![t.owner.len()], Data::I64(&t.owner)));
-    for (name, e) in f.named() {
+    for (name, e, _, _) in f.named() {
         edges(out, format!("edge_{name}"), e);
     }
     out.push(arr(

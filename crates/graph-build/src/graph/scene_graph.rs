@@ -180,18 +180,41 @@ pub struct Fusion {
     pub t2a: Edges,
 }
 
+/// The four node types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeType {
+    /// Actor nodes.
+    Actor,
+    /// Lane nodes.
+    Lane,
+    /// Path nodes.
+    Path,
+    /// Trajectory nodes.
+    Traj,
+}
+
 impl Fusion {
-    /// The edge sets with their names, in SPEC order.
-    pub fn named(&self) -> [(&'static str, &Edges); 7] {
+    /// The edge sets in SPEC order with their names and (source, target) node types.
+    pub fn named(&self) -> [(&'static str, &Edges, NodeType, NodeType); 7] {
+        use NodeType::*;
         [
-            ("l2p", &self.l2p),
-            ("p2a", &self.p2a),
-            ("a2l", &self.a2l),
-            ("t2l", &self.t2l),
-            ("l2a", &self.l2a),
-            ("a2a", &self.a2a),
-            ("t2a", &self.t2a),
+            ("l2p", &self.l2p, Lane, Path),
+            ("p2a", &self.p2a, Path, Actor),
+            ("a2l", &self.a2l, Actor, Lane),
+            ("t2l", &self.t2l, Traj, Lane),
+            ("l2a", &self.l2a, Lane, Actor),
+            ("a2a", &self.a2a, Actor, Actor),
+            ("t2a", &self.t2a, Traj, Actor),
         ]
+    }
+
+    /// Features per edge of a fusion edge set: `[dx, dy, dist]`, plus t/H from trajectory nodes.
+    pub fn attr_dim(source: NodeType) -> usize {
+        if source == NodeType::Traj {
+            4
+        } else {
+            3
+        }
     }
 }
 
@@ -390,17 +413,14 @@ impl Batch {
         for e in self.paths.pre.iter().chain(&self.paths.suc) {
             check("path edges", e, p, p)?;
         }
-        let f = &self.fusion;
-        for (name, e, sp, tp) in [
-            ("edge_l2p", &f.l2p, l, p),
-            ("edge_p2a", &f.p2a, p, a),
-            ("edge_a2l", &f.a2l, a, l),
-            ("edge_t2l", &f.t2l, t, l),
-            ("edge_l2a", &f.l2a, l, a),
-            ("edge_a2a", &f.a2a, a, a),
-            ("edge_t2a", &f.t2a, t, a),
-        ] {
-            check(name, e, sp, tp)?;
+        let ptr_of = |n: NodeType| match n {
+            NodeType::Actor => a,
+            NodeType::Lane => l,
+            NodeType::Path => p,
+            NodeType::Traj => t,
+        };
+        for (name, e, src, dst) in self.fusion.named() {
+            check(&format!("edge_{name}"), e, ptr_of(src), ptr_of(dst))?;
         }
         Ok(())
     }
@@ -611,16 +631,20 @@ fn validate_parts(
     for (k, e) in paths.suc.iter().enumerate() {
         edge_sets.push((format!("path_suc{k}"), e, np, np, 0));
     }
-    for (name, e, ns, nt_, dim) in [
-        ("l2p", &fusion.l2p, nl, np, 3),
-        ("p2a", &fusion.p2a, np, na, 3),
-        ("a2l", &fusion.a2l, na, nl, 3),
-        ("t2l", &fusion.t2l, nt, nl, 4),
-        ("l2a", &fusion.l2a, nl, na, 3),
-        ("a2a", &fusion.a2a, na, na, 3),
-        ("t2a", &fusion.t2a, nt, na, 4),
-    ] {
-        edge_sets.push((format!("edge_{name}"), e, ns, nt_, dim));
+    let count = |n: NodeType| match n {
+        NodeType::Actor => na,
+        NodeType::Lane => nl,
+        NodeType::Path => np,
+        NodeType::Traj => nt,
+    };
+    for (name, e, src, dst) in fusion.named() {
+        edge_sets.push((
+            format!("edge_{name}"),
+            e,
+            count(src),
+            count(dst),
+            Fusion::attr_dim(src),
+        ));
     }
     for (name, e, ns, nt_, dim) in edge_sets {
         if e.index.len() % 2 != 0 || e.attr_dim != dim || e.attr.len() != e.len() * dim {
