@@ -75,7 +75,8 @@ enum Command {
         #[arg(long)]
         beta: Option<f64>,
         /// Build every scene without writing, then print
-        /// `build_ms median=<x> p95=<y> scenes=<n>` (one thread, map load excluded).
+        /// `build_ms median=<x> p95=<y> scenes=<n>` (one thread, after an untimed pass that
+        /// loads the maps).
         #[arg(long)]
         time: bool,
         /// Worker threads for a folder (default: all cores).
@@ -269,18 +270,20 @@ fn run_graph(
 }
 
 /// Builds every scene on this thread and prints the median and p95 build time (ms): CSV read
-/// to finished graph, the first load of each city map excluded.
+/// to finished graph. A first, untimed pass loads the city maps and warms the caches, so the
+/// figures are the steady state of a loader that builds samples continuously.
 fn time_graphs(files: &[PathBuf], maps: &MapDir, sampling: &Sampling) -> graph_build::Result<()> {
+    for file in files {
+        std::hint::black_box(build_file(file, maps, sampling)?);
+    }
     let mut ms = Vec::with_capacity(files.len());
     for file in files {
         let t0 = Instant::now();
         let scene = read_scene(file)?;
-        let read_s = t0.elapsed().as_secs_f64();
-        let map = maps.get(&scene.city)?; // loaded on first use: not timed
-        let t1 = Instant::now();
+        let map = maps.get(&scene.city)?;
         let mut rng = sample_rng(sampling.seed, sampling.epoch, scene_key(file));
         let graph = build_scene_graph(&scene, &map, &sampling.config, &mut rng)?;
-        ms.push((read_s + t1.elapsed().as_secs_f64()) * 1e3);
+        ms.push(t0.elapsed().as_secs_f64() * 1e3);
         std::hint::black_box(graph);
     }
     ms.sort_by(f64::total_cmp);
