@@ -238,7 +238,7 @@ fn run_graph(
     }
     let out = out.expect("clap requires --out without --time");
     if !input.is_dir() {
-        return write_npz(out, &build_file(input, &maps, sampling)?.arrays());
+        return write_npz(out, &build_file(input, &maps, sampling)?.into_arrays());
     }
     std::fs::create_dir_all(out).map_err(|e| graph_build::Error::io(out, e))?;
     let bar = progress_bar(files.len(), "graph");
@@ -246,7 +246,7 @@ fn run_graph(
         let file = &files[i];
         let stem = file.file_stem().unwrap_or_default().to_string_lossy();
         let result = build_file(file, &maps, sampling)
-            .and_then(|g| write_npz(&out.join(format!("{stem}.npz")), &g.arrays()));
+            .and_then(|g| write_npz(&out.join(format!("{stem}.npz")), &g.into_arrays()));
         bar.inc(1);
         Ok(result.err())
     })?;

@@ -86,6 +86,7 @@ fn documented() -> BTreeMap<String, (String, Vec<String>)> {
                 .trim_matches(['[', ']'])
                 .split(',')
                 .map(|d| d.trim().to_string())
+                .filter(|d| !d.is_empty())
                 .collect();
             (name, (cells[2].to_string(), dims))
         })
@@ -150,17 +151,17 @@ fn npz_matches_the_library_graph_and_the_docs() {
     assert_eq!(npz.len(), arrays.len());
     assert_eq!(
         npz.len(),
-        3 + 4 + 5 + 12 + 2 + 3 + 8 + 3 + 14 + 2,
+        5 + 4 + 5 + 12 + 2 + 3 + 8 + 3 + 14 + 2,
         "every array of the issue's list"
     );
     let docs = documented();
     for a in &arrays {
         let npy = &npz[&a.name];
         assert_eq!(npy.shape, a.shape, "{}", a.name);
-        let le: Vec<u8> = match a.data {
+        let le: Vec<u8> = match &a.data {
             Data::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             Data::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Data::U8(v) => v.to_vec(),
+            Data::U8(v) => v.clone(),
             Data::Bool(v) => v.iter().map(|&b| b as u8).collect(),
             Data::Str(v) => {
                 let width: usize = npy.descr[2..].parse().unwrap();

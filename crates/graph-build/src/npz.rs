@@ -13,7 +13,7 @@ use crate::graph::arrays::{Array, Data};
 
 /// The `.npy` bytes of one array.
 pub fn npy_bytes(array: &Array) -> Vec<u8> {
-    let descr = match array.data {
+    let descr = match &array.data {
         Data::F32(_) => "<f4".to_string(),
         Data::I64(_) => "<i8".to_string(),
         Data::U8(_) => "|u1".to_string(),
@@ -28,6 +28,7 @@ pub fn npy_bytes(array: &Array) -> Vec<u8> {
         ),
     };
     let shape = match array.shape.len() {
+        0 => "()".to_string(),
         1 => format!("({},)", array.shape[0]),
         _ => format!(
             "({})",
@@ -49,7 +50,7 @@ pub fn npy_bytes(array: &Array) -> Vec<u8> {
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    match array.data {
+    match &array.data {
         Data::F32(v) => v
             .iter()
             .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),

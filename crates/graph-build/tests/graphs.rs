@@ -635,3 +635,48 @@ fn validate_names_the_broken_array() {
         .to_string()
         .contains("actor_kind"));
 }
+
+// ------------------------------------------------------------------ named arrays round trip
+
+#[test]
+fn arrays_round_trip_and_name_what_is_wrong() {
+    use graph_build::graph::arrays::Data;
+    let ds = fixture_dataset();
+    for i in 0..ds.len() {
+        let g = ds.get(i, &train()).unwrap();
+        assert_eq!(SceneGraph::from_arrays(g.clone().into_arrays()).unwrap(), g);
+    }
+    let g = ds.get(0, &train()).unwrap();
+    let without = |name: &str| {
+        g.arrays()
+            .into_iter()
+            .filter(|a| a.name != name)
+            .collect::<Vec<_>>()
+    };
+    let err = SceneGraph::from_arrays(without("edge_t2l_attr"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("edge_t2l_attr") && err.contains("missing"),
+        "{err}"
+    );
+    let mut wrong = g.arrays();
+    let a = wrong.iter_mut().find(|a| a.name == "actor_kind").unwrap();
+    a.data = Data::I64(vec![0; a.data.len()]);
+    let err = SceneGraph::from_arrays(wrong).unwrap_err().to_string();
+    assert!(err.contains("actor_kind") && err.contains("int64"), "{err}");
+    let mut shape = g.arrays();
+    shape
+        .iter_mut()
+        .find(|a| a.name == "lane_ctr")
+        .unwrap()
+        .shape = vec![2, 0];
+    let err = SceneGraph::from_arrays(shape).unwrap_err().to_string();
+    assert!(err.contains("lane_ctr") && err.contains("shape"), "{err}");
+    let mut oob = g.arrays();
+    if let Data::I64(v) = &mut oob.iter_mut().find(|a| a.name == "edge_l2a").unwrap().data {
+        v[0] = 1_000_000;
+    }
+    let err = SceneGraph::from_arrays(oob).unwrap_err().to_string();
+    assert!(err.contains("edge_l2a"), "{err}");
+}

@@ -1,39 +1,72 @@
 //! The graph as named arrays, exactly as `docs/graph-format.md` lists them: the one place where
-//! array names, shapes and dtypes are decided. The .npz writer and the Python bindings both read
-//! graphs through [`SceneGraph::arrays`] and [`Batch::arrays`].
+//! array names, shapes and dtypes are decided. The .npz writer and the Python bindings read graphs
+//! through [`SceneGraph::into_arrays`] / [`Batch::into_arrays`] (which move the vectors, so
+//! NumPy can own them without a copy), and [`SceneGraph::from_arrays`] is the inverse.
+
+use std::collections::HashMap;
 
 use super::scene_graph::{
     Actors, Batch, Edges, Fusion, Lanes, Paths, SceneGraph, Trajs, SEQ_CHANNELS,
 };
+use crate::error::{Error, Result};
 use crate::scene::{FUTURE_STEPS, TOTAL_STEPS};
 
-/// Borrowed array data with its element type.
-#[derive(Clone, Copy, Debug)]
-pub enum Data<'a> {
+/// Array data with its element type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Data {
     /// float32.
-    F32(&'a [f32]),
+    F32(Vec<f32>),
     /// int64.
-    I64(&'a [i64]),
+    I64(Vec<i64>),
     /// uint8.
-    U8(&'a [u8]),
+    U8(Vec<u8>),
     /// bool.
-    Bool(&'a [bool]),
+    Bool(Vec<bool>),
     /// Unicode strings (NumPy `<U`).
-    Str(&'a [String]),
+    Str(Vec<String>),
+}
+
+impl Data {
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        match self {
+            Data::F32(v) => v.len(),
+            Data::I64(v) => v.len(),
+            Data::U8(v) => v.len(),
+            Data::Bool(v) => v.len(),
+            Data::Str(v) => v.len(),
+        }
+    }
+
+    /// Whether there is no element.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// NumPy's name of the element type.
+    pub fn dtype(&self) -> &'static str {
+        match self {
+            Data::F32(_) => "float32",
+            Data::I64(_) => "int64",
+            Data::U8(_) => "uint8",
+            Data::Bool(_) => "bool",
+            Data::Str(_) => "str",
+        }
+    }
 }
 
 /// One named array: C-order data and its shape.
-#[derive(Clone, Debug)]
-pub struct Array<'a> {
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
     /// Name as in `docs/graph-format.md`.
     pub name: String,
-    /// Shape (C order).
+    /// Shape (C order); empty for a scalar.
     pub shape: Vec<usize>,
     /// The elements.
-    pub data: Data<'a>,
+    pub data: Data,
 }
 
-fn arr<'a>(name: impl Into<String>, shape: Vec<usize>, data: Data<'a>) -> Array<'a> {
+fn arr(name: impl Into<String>, shape: Vec<usize>, data: Data) -> Array {
     Array {
         name: name.into(),
         shape,
@@ -41,141 +74,341 @@ fn arr<'a>(name: impl Into<String>, shape: Vec<usize>, data: Data<'a>) -> Array<
     }
 }
 
-fn xy<'a>(name: impl Into<String>, v: &'a [[f32; 2]]) -> Array<'a> {
-    arr(name, vec![v.len(), 2], Data::F32(v.as_flattened()))
+fn xy(name: impl Into<String>, v: Vec<[f32; 2]>) -> Array {
+    let n = v.len();
+    arr(name, vec![n, 2], Data::F32(v.into_flattened()))
 }
 
-fn edges<'a>(out: &mut Vec<Array<'a>>, name: String, e: &'a Edges) {
-    out.push(arr(name.clone(), vec![2, e.len()], Data::I64(&e.index)));
+fn push_edges(out: &mut Vec<Array>, name: String, e: Edges) {
+    let n = e.len();
+    let attr_name = format!("{name}_attr");
+    out.push(arr(name, vec![2, n], Data::I64(e.index)));
     if e.attr_dim > 0 {
-        out.push(arr(
-            format!("{name}_attr"),
-            vec![e.len(), e.attr_dim],
-            Data::F32(&e.attr),
-        ));
+        out.push(arr(attr_name, vec![n, e.attr_dim], Data::F32(e.attr)));
     }
 }
 
 /// The node and edge arrays shared by a graph and a batch.
-fn parts<'a>(
-    out: &mut Vec<Array<'a>>,
-    a: &'a Actors,
-    l: &'a Lanes,
-    p: &'a Paths,
-    t: &'a Trajs,
-    f: &'a Fusion,
-) {
+fn parts(out: &mut Vec<Array>, a: Actors, l: Lanes, p: Paths, t: Trajs, f: Fusion) {
     let na = a.pos.len();
-    out.push(arr("actor_ids", vec![na], Data::Str(&a.ids)));
-    out.push(xy("actor_pos", &a.pos));
+    out.push(arr("actor_ids", vec![na], Data::Str(a.ids)));
+    out.push(xy("actor_pos", a.pos));
     out.push(arr(
         "actor_seq",
         vec![na, SEQ_CHANNELS, TOTAL_STEPS],
-        Data::F32(&a.seq),
+        Data::F32(a.seq),
     ));
-    out.push(arr("actor_is_aoi", vec![na], Data::Bool(&a.is_aoi)));
-    out.push(arr("actor_kind", vec![na], Data::U8(&a.kind)));
-    out.push(xy("lane_ctr", &l.ctr));
-    out.push(xy("lane_vec", &l.vec));
-    out.push(xy("lane_turn", &l.turn));
-    out.push(arr(
-        "lane_control",
-        vec![l.control.len()],
-        Data::F32(&l.control),
-    ));
-    out.push(arr(
-        "lane_intersect",
-        vec![l.intersect.len()],
-        Data::F32(&l.intersect),
-    ));
-    for (k, e) in l.pre.iter().enumerate() {
-        edges(out, format!("lane_pre{k}"), e);
+    out.push(arr("actor_is_aoi", vec![na], Data::Bool(a.is_aoi)));
+    out.push(arr("actor_kind", vec![na], Data::U8(a.kind)));
+    let nl = l.ctr.len();
+    out.push(xy("lane_ctr", l.ctr));
+    out.push(xy("lane_vec", l.vec));
+    out.push(xy("lane_turn", l.turn));
+    out.push(arr("lane_control", vec![nl], Data::F32(l.control)));
+    out.push(arr("lane_intersect", vec![nl], Data::F32(l.intersect)));
+    for (k, e) in l.pre.into_iter().enumerate() {
+        push_edges(out, format!("lane_pre{k}"), e);
     }
-    for (k, e) in l.suc.iter().enumerate() {
-        edges(out, format!("lane_suc{k}"), e);
+    for (k, e) in l.suc.into_iter().enumerate() {
+        push_edges(out, format!("lane_suc{k}"), e);
     }
-    edges(out, "lane_left".into(), &l.left);
-    edges(out, "lane_right".into(), &l.right);
-    out.push(xy("path_pos", &p.pos));
-    out.push(xy("path_vec", &p.vec));
-    out.push(arr("path_owner", vec![p.owner.len()], Data::I64(&p.owner)));
-    for (k, e) in p.pre.iter().enumerate() {
-        edges(out, format!("path_pre{k}"), e);
+    push_edges(out, "lane_left".into(), l.left);
+    push_edges(out, "lane_right".into(), l.right);
+    let np = p.pos.len();
+    out.push(xy("path_pos", p.pos));
+    out.push(xy("path_vec", p.vec));
+    out.push(arr("path_owner", vec![np], Data::I64(p.owner)));
+    for (k, e) in p.pre.into_iter().enumerate() {
+        push_edges(out, format!("path_pre{k}"), e);
     }
-    for (k, e) in p.suc.iter().enumerate() {
-        edges(out, format!("path_suc{k}"), e);
+    for (k, e) in p.suc.into_iter().enumerate() {
+        push_edges(out, format!("path_suc{k}"), e);
     }
-    out.push(xy("traj_pos", &t.pos));
-    out.push(arr("traj_t", vec![t.t.len()], Data::F32(&t.t)));
-    out.push(arr("traj_owner", vec![t.owner.len()], Data::I64(&t.owner)));
-    for (name, e, _, _) in f.named() {
-        edges(out, format!("edge_{name}"), e);
+    let nt = t.pos.len();
+    out.push(xy("traj_pos", t.pos));
+    out.push(arr("traj_t", vec![nt], Data::F32(t.t)));
+    out.push(arr("traj_owner", vec![nt], Data::I64(t.owner)));
+    let names: Vec<&str> = f.named().iter().map(|n| n.0).collect();
+    let Fusion {
+        l2p,
+        p2a,
+        a2l,
+        t2l,
+        l2a,
+        a2a,
+        t2a,
+    } = f;
+    for (name, e) in names.into_iter().zip([l2p, p2a, a2l, t2l, l2a, a2a, t2a]) {
+        push_edges(out, format!("edge_{name}"), e);
     }
     out.push(arr(
         "gt_future",
         vec![na, FUTURE_STEPS, 2],
-        Data::F32(a.gt_future.as_flattened()),
+        Data::F32(a.gt_future.into_flattened()),
     ));
     out.push(arr(
         "gt_valid",
         vec![na, FUTURE_STEPS],
-        Data::Bool(&a.gt_valid),
+        Data::Bool(a.gt_valid),
     ));
 }
 
 impl SceneGraph {
-    /// Every array of the graph, named and shaped as in `docs/graph-format.md`.
-    pub fn arrays(&self) -> Vec<Array<'_>> {
+    /// Every array of the graph, named and shaped as in `docs/graph-format.md`, moving the data.
+    pub fn into_arrays(self) -> Vec<Array> {
         let mut out = vec![
-            arr("origin", vec![2], Data::F32(&self.origin)),
+            arr("scene_name", vec![], Data::Str(vec![self.name])),
+            arr("city", vec![], Data::Str(vec![self.city])),
+            arr("origin", vec![2], Data::F32(self.origin.to_vec())),
             arr(
                 "rotation",
                 vec![2, 2],
-                Data::F32(self.rotation.as_flattened()),
+                Data::F32(self.rotation.as_flattened().to_vec()),
             ),
         ];
         parts(
             &mut out,
-            &self.actors,
-            &self.lanes,
-            &self.paths,
-            &self.trajs,
-            &self.fusion,
+            self.actors,
+            self.lanes,
+            self.paths,
+            self.trajs,
+            self.fusion,
         );
         out
+    }
+
+    /// [`SceneGraph::into_arrays`] of a copy.
+    pub fn arrays(&self) -> Vec<Array> {
+        self.clone().into_arrays()
+    }
+
+    /// The inverse of [`SceneGraph::into_arrays`]: rebuilds a graph from its named arrays (for
+    /// example samples that crossed a process boundary) and validates it. Errors name the
+    /// missing or malformed array.
+    pub fn from_arrays(arrays: impl IntoIterator<Item = Array>) -> Result<SceneGraph> {
+        let mut r = Reader::new(arrays);
+        let g = SceneGraph {
+            name: r.string("scene_name")?,
+            city: r.string("city")?,
+            origin: r
+                .f32("origin", &[Some(2)])?
+                .try_into()
+                .expect("shape checked"),
+            rotation: {
+                let v = r.f32("rotation", &[Some(2), Some(2)])?;
+                [[v[0], v[1]], [v[2], v[3]]]
+            },
+            actors: Actors {
+                ids: r.strings("actor_ids")?,
+                pos: r.xy("actor_pos")?,
+                seq: r.f32("actor_seq", &[None, Some(SEQ_CHANNELS), Some(TOTAL_STEPS)])?,
+                is_aoi: r.bool("actor_is_aoi", &[None])?,
+                kind: r.u8("actor_kind")?,
+                gt_future: pairs(r.f32("gt_future", &[None, Some(FUTURE_STEPS), Some(2)])?),
+                gt_valid: r.bool("gt_valid", &[None, Some(FUTURE_STEPS)])?,
+            },
+            lanes: Lanes {
+                ctr: r.xy("lane_ctr")?,
+                vec: r.xy("lane_vec")?,
+                turn: r.xy("lane_turn")?,
+                control: r.f32("lane_control", &[None])?,
+                intersect: r.f32("lane_intersect", &[None])?,
+                pre: r.levels("lane_pre")?,
+                suc: r.levels("lane_suc")?,
+                left: r.edges("lane_left", 0)?,
+                right: r.edges("lane_right", 0)?,
+            },
+            paths: Paths {
+                pos: r.xy("path_pos")?,
+                vec: r.xy("path_vec")?,
+                owner: r.i64("path_owner", &[None])?,
+                pre: r.levels("path_pre")?,
+                suc: r.levels("path_suc")?,
+            },
+            trajs: Trajs {
+                pos: r.xy("traj_pos")?,
+                t: r.f32("traj_t", &[None])?,
+                owner: r.i64("traj_owner", &[None])?,
+            },
+            fusion: {
+                let mut f = Fusion::default();
+                let slots = [
+                    &mut f.l2p, &mut f.p2a, &mut f.a2l, &mut f.t2l, &mut f.l2a, &mut f.a2a,
+                    &mut f.t2a,
+                ];
+                let named = Fusion::default()
+                    .named()
+                    .map(|(name, _, src, _)| (name, src));
+                for (slot, (name, src)) in slots.into_iter().zip(named) {
+                    *slot = r.edges(&format!("edge_{name}"), Fusion::attr_dim(src))?;
+                }
+                f
+            },
+        };
+        if let Some(extra) = r.arrays.keys().next() {
+            return Err(r.error(extra, "is not an array of the graph format".into()));
+        }
+        g.validate()?;
+        Ok(g)
     }
 }
 
 impl Batch {
     /// Every array of the batch: the graph arrays with a leading batch axis on `origin` and
-    /// `rotation`, plus `scene_names` and the `*_ptr` offsets.
-    pub fn arrays(&self) -> Vec<Array<'_>> {
+    /// `rotation`, `scene_names` and `cities` instead of `scene_name` and `city`, and the `*_ptr`
+    /// offsets.
+    pub fn into_arrays(self) -> Vec<Array> {
         let b = self.len();
         let mut out = vec![
-            arr("scene_names", vec![b], Data::Str(&self.names)),
-            xy("origin", &self.origin),
+            arr("scene_names", vec![b], Data::Str(self.names)),
+            arr("cities", vec![b], Data::Str(self.cities)),
+            xy("origin", self.origin),
             arr(
                 "rotation",
                 vec![b, 2, 2],
-                Data::F32(self.rotation.as_flattened().as_flattened()),
+                Data::F32(self.rotation.into_flattened().into_flattened()),
             ),
         ];
-        parts(
-            &mut out,
-            &self.actors,
-            &self.lanes,
-            &self.paths,
-            &self.trajs,
-            &self.fusion,
-        );
         for (name, ptr) in [
-            ("actor_ptr", &self.actor_ptr),
-            ("lane_ptr", &self.lane_ptr),
-            ("path_ptr", &self.path_ptr),
-            ("traj_ptr", &self.traj_ptr),
+            ("actor_ptr", self.actor_ptr),
+            ("lane_ptr", self.lane_ptr),
+            ("path_ptr", self.path_ptr),
+            ("traj_ptr", self.traj_ptr),
         ] {
             out.push(arr(name, vec![b + 1], Data::I64(ptr)));
         }
+        parts(
+            &mut out,
+            self.actors,
+            self.lanes,
+            self.paths,
+            self.trajs,
+            self.fusion,
+        );
         out
+    }
+}
+
+fn pairs(v: Vec<f32>) -> Vec<[f32; 2]> {
+    v.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+}
+
+/// Takes arrays out of a name map, checking dtype and shape.
+struct Reader {
+    arrays: HashMap<String, Array>,
+}
+
+impl Reader {
+    fn new(arrays: impl IntoIterator<Item = Array>) -> Self {
+        Reader {
+            arrays: arrays.into_iter().map(|a| (a.name.clone(), a)).collect(),
+        }
+    }
+
+    fn error(&self, name: &str, detail: String) -> Error {
+        Error::InvalidGraph {
+            scene: "arrays".into(),
+            array: name.to_string(),
+            detail,
+        }
+    }
+
+    /// Removes `name`, checking the shape against `dims` (`None` = any size).
+    fn take(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Data> {
+        let a = self
+            .arrays
+            .remove(name)
+            .ok_or_else(|| self.error(name, "is missing".into()))?;
+        let fits = a.shape.len() == dims.len()
+            && a.shape
+                .iter()
+                .zip(dims)
+                .all(|(&n, d)| d.is_none_or(|d| d == n))
+            && a.shape.iter().product::<usize>() == a.data.len();
+        if !fits {
+            return Err(self.error(name, format!("shape {:?} does not fit {dims:?}", a.shape)));
+        }
+        Ok(a.data)
+    }
+
+    fn wrong_type(&self, name: &str, want: &str, got: &Data) -> Error {
+        self.error(
+            name,
+            format!("dtype {} where {want} is expected", got.dtype()),
+        )
+    }
+
+    fn f32(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<f32>> {
+        match self.take(name, dims)? {
+            Data::F32(v) => Ok(v),
+            other => Err(self.wrong_type(name, "float32", &other)),
+        }
+    }
+
+    fn i64(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<i64>> {
+        match self.take(name, dims)? {
+            Data::I64(v) => Ok(v),
+            other => Err(self.wrong_type(name, "int64", &other)),
+        }
+    }
+
+    fn u8(&mut self, name: &str) -> Result<Vec<u8>> {
+        match self.take(name, &[None])? {
+            Data::U8(v) => Ok(v),
+            other => Err(self.wrong_type(name, "uint8", &other)),
+        }
+    }
+
+    fn bool(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<bool>> {
+        match self.take(name, dims)? {
+            Data::Bool(v) => Ok(v),
+            other => Err(self.wrong_type(name, "bool", &other)),
+        }
+    }
+
+    fn strings(&mut self, name: &str) -> Result<Vec<String>> {
+        match self.take(name, &[None])? {
+            Data::Str(v) => Ok(v),
+            other => Err(self.wrong_type(name, "str", &other)),
+        }
+    }
+
+    fn string(&mut self, name: &str) -> Result<String> {
+        match self.take(name, &[])? {
+            Data::Str(mut v) => Ok(v.pop().expect("shape [] holds one element")),
+            other => Err(self.wrong_type(name, "str", &other)),
+        }
+    }
+
+    fn xy(&mut self, name: &str) -> Result<Vec<[f32; 2]>> {
+        Ok(pairs(self.f32(name, &[None, Some(2)])?))
+    }
+
+    fn edges(&mut self, name: &str, attr_dim: usize) -> Result<Edges> {
+        let index = self.i64(name, &[Some(2), None])?;
+        let attr = if attr_dim > 0 {
+            let attr = self.f32(&format!("{name}_attr"), &[None, Some(attr_dim)])?;
+            if attr.len() != index.len() / 2 * attr_dim {
+                return Err(self.error(name, "edge and feature counts differ".into()));
+            }
+            attr
+        } else {
+            Vec::new()
+        };
+        Ok(Edges {
+            index,
+            attr,
+            attr_dim,
+        })
+    }
+
+    /// `<prefix>0`, `<prefix>1`, ... while present.
+    fn levels(&mut self, prefix: &str) -> Result<Vec<Edges>> {
+        let mut out = Vec::new();
+        while self.arrays.contains_key(&format!("{prefix}{}", out.len())) {
+            let name = format!("{prefix}{}", out.len());
+            out.push(self.edges(&name, 0)?);
+        }
+        Ok(out)
     }
 }
