@@ -1,13 +1,297 @@
-//! Python bindings of cooptraj (module `cooptraj._native`).
+//! Python bindings of cooptraj (module `cooptraj._native`): conversion, GIL release and one error
+//! mapping; all logic lives in `graph-build`.
 //!
-//! Minimal until the Python package issue: it exposes the version so the package layout, the
-//! build and the import path are in place.
+//! - Graph arrays move from Rust into NumPy without a copy (`PyArray::from_vec` takes the
+//!   vector); strings become Python `str` lists.
+//! - Every call runs inside [`guard`]: a Rust panic becomes `cooptraj.CooptrajError`, never a
+//!   `PanicException`.
+//! - Errors map onto `cooptraj.errors` (defined in Python so that they can also subclass
+//!   `ValueError`, `FileNotFoundError` and `OSError`).
 
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use graph_build::batch::build_batch;
+use graph_build::coop::sample::{CoopConfig, Mode};
+use graph_build::graph::arrays::{Array, Data};
+use graph_build::{Batch, Error, SceneGraph};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+
+/// Runs `f`, turning a panic into `CooptrajError`.
+fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            Python::attach(|py| {
+                raise(
+                    py,
+                    "CooptrajError",
+                    format!("internal error (please report it): {msg}"),
+                )
+            })
+        }
+    }
+}
+
+/// An exception of `cooptraj.errors` by class name.
+fn raise<T>(py: Python<'_>, class: &str, msg: String) -> PyResult<T> {
+    let class = py.import("cooptraj.errors")?.getattr(class)?;
+    Err(PyErr::from_value(class.call1((msg,))?))
+}
+
+/// The exception class for a graph-build error.
+fn class_of(e: &Error) -> &'static str {
+    match e {
+        Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+            "DataFileNotFoundError"
+        }
+        Error::NoScenes { .. } => "DataFileNotFoundError",
+        Error::Io { .. } => "DataIOError",
+        Error::EmptyFile { .. }
+        | Error::CsvShape { .. }
+        | Error::CsvField { .. }
+        | Error::NonFinite { .. }
+        | Error::DuplicateRow { .. }
+        | Error::MixedCity { .. }
+        | Error::StepCount { .. }
+        | Error::Agent { .. }
+        | Error::AgentNotObservedNow { .. } => "SceneError",
+        Error::MapXml { .. }
+        | Error::DanglingNodeRef { .. }
+        | Error::ShortLane { .. }
+        | Error::UnknownCity { .. }
+        | Error::AmbiguousCity { .. }
+        | Error::CityMismatch { .. } => "MapError",
+        Error::InvalidArgument { .. } => "ArgumentError",
+        Error::InvalidGraph { .. } => "GraphError",
+        _ => "CooptrajError",
+    }
+}
+
+fn to_py<T>(py: Python<'_>, r: graph_build::Result<T>) -> PyResult<T> {
+    r.or_else(|e| raise(py, class_of(&e), e.to_string()))
+}
+
+/// Named arrays as a dict of NumPy arrays (moved, not copied); strings as `str` / `list[str]`.
+fn arrays_to_dict(py: Python<'_>, arrays: Vec<Array>) -> PyResult<Py<PyDict>> {
+    let dict = PyDict::new(py);
+    for a in arrays {
+        let shape = a.shape;
+        let value: Bound<'_, PyAny> = match a.data {
+            Data::F32(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
+            Data::I64(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
+            Data::U8(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
+            Data::Bool(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
+            Data::Str(mut v) if shape.is_empty() => {
+                PyString::new(py, &v.pop().unwrap_or_default()).into_any()
+            }
+            Data::Str(v) => PyList::new(py, v)?.into_any(),
+        };
+        dict.set_item(a.name, value)?;
+    }
+    Ok(dict.unbind())
+}
+
+/// Reads one array of a sample dict (NumPy arrays of the documented dtypes, `str`, or a sequence
+/// of `str`), copying it.
+fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
+    fn take<'py, T: numpy::Element + Copy>(
+        value: &Bound<'py, PyAny>,
+    ) -> Option<(Vec<usize>, Vec<T>)> {
+        let a = value.extract::<PyReadonlyArrayDyn<'py, T>>().ok()?;
+        let shape = a.shape().to_vec();
+        let data = match a.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => a.as_array().iter().copied().collect(),
+        };
+        Some((shape, data))
+    }
+    let (shape, data) = if let Ok(s) = value.extract::<String>() {
+        (vec![], Data::Str(vec![s]))
+    } else if let Some((shape, v)) = take::<f32>(value) {
+        (shape, Data::F32(v))
+    } else if let Some((shape, v)) = take::<i64>(value) {
+        (shape, Data::I64(v))
+    } else if let Some((shape, v)) = take::<u8>(value) {
+        (shape, Data::U8(v))
+    } else if let Some((shape, v)) = take::<bool>(value) {
+        (shape, Data::Bool(v))
+    } else if let Ok(v) = value
+        .try_iter()
+        .and_then(|it| it.map(|s| s?.extract::<String>()).collect::<PyResult<Vec<_>>>())
+    {
+        (vec![v.len()], Data::Str(v))
+    } else {
+        return raise(
+            value.py(),
+            "GraphError",
+            format!(
+                "array {name}: expected a NumPy array of the dtype in docs/graph-format.md, got {}",
+                value.get_type().name()?
+            ),
+        );
+    };
+    Ok(Array { name, shape, data })
+}
+
+fn graph_from_dict(py: Python<'_>, sample: &Bound<'_, PyAny>) -> PyResult<SceneGraph> {
+    let dict = sample.cast::<PyDict>().map_err(PyErr::from)?;
+    let arrays = dict
+        .iter()
+        .map(|(k, v)| array_from_py(k.extract::<String>()?, &v))
+        .collect::<PyResult<Vec<_>>>()?;
+    to_py(py, SceneGraph::from_arrays(arrays))
+}
+
+fn parse_mode(py: Python<'_>, mode: &str) -> PyResult<Mode> {
+    match mode {
+        "train" => Ok(Mode::Train),
+        "eval" => Ok(Mode::Eval),
+        other => raise(
+            py,
+            "ArgumentError",
+            format!("mode must be 'train' or 'eval', not {other:?}"),
+        ),
+    }
+}
+
+/// Scene files with their maps, built into graphs on demand (see `cooptraj.ArgoverseDataset`).
+#[pyclass(frozen, module = "cooptraj._native")]
+struct Dataset {
+    inner: graph_build::Dataset,
+    config: CoopConfig,
+    seed: u64,
+    epoch: AtomicU64,
+}
+
+impl Dataset {
+    fn sampling(&self) -> graph_build::Sampling {
+        graph_build::Sampling {
+            config: self.config,
+            seed: self.seed,
+            epoch: self.epoch.load(Ordering::Relaxed),
+        }
+    }
+}
+
+#[pymethods]
+impl Dataset {
+    #[new]
+    #[pyo3(signature = (scene_dir, map_dir, mode, seed, theta_gt, theta_type, theta_aoi, beta))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        scene_dir: PathBuf,
+        map_dir: PathBuf,
+        mode: &str,
+        seed: u64,
+        theta_gt: Option<f64>,
+        theta_type: Option<f64>,
+        theta_aoi: bool,
+        beta: Option<f64>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let config = CoopConfig {
+                mode: parse_mode(py, mode)?,
+                theta_gt,
+                theta_type,
+                theta_aoi,
+                beta,
+            };
+            to_py(py, config.validate())?;
+            let inner = to_py(py, graph_build::Dataset::open(&scene_dir, &map_dir))?;
+            Ok(Dataset {
+                inner,
+                config,
+                seed,
+                epoch: AtomicU64::new(0),
+            })
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// The epoch that seeds the draws.
+    #[getter]
+    fn epoch(&self) -> u64 {
+        self.epoch.load(Ordering::Relaxed)
+    }
+
+    #[setter]
+    fn set_epoch(&self, epoch: u64) {
+        self.epoch.store(epoch, Ordering::Relaxed);
+    }
+
+    /// The scene files, in index order.
+    fn scene_paths(&self) -> Vec<String> {
+        self.inner
+            .scenes
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect()
+    }
+
+    /// The graph of scene `index` as a dict of arrays, built on this thread with the GIL
+    /// released (no thread pool is touched: safe in forked workers).
+    fn get(&self, py: Python<'_>, index: usize) -> PyResult<Py<PyDict>> {
+        guard(|| {
+            let sampling = self.sampling();
+            let g = py.detach(|| self.inner.get(index, &sampling));
+            arrays_to_dict(py, to_py(py, g)?.into_arrays())
+        })
+    }
+
+    /// Builds and collates the graphs of `indices` on `threads` threads (GIL released).
+    fn batch(&self, py: Python<'_>, indices: Vec<usize>, threads: usize) -> PyResult<Py<PyDict>> {
+        guard(|| {
+            let sampling = self.sampling();
+            let b = py.detach(|| build_batch(&self.inner, &indices, &sampling, threads));
+            arrays_to_dict(py, to_py(py, b)?.into_arrays())
+        })
+    }
+}
+
+/// Collates sample dicts (as `Dataset.get` returns them, possibly pickled through DataLoader
+/// workers) into one batch dict with PyG-style offsets, on the calling thread (no thread pool:
+/// safe in forked workers).
+#[pyfunction]
+fn collate(py: Python<'_>, samples: Vec<Bound<'_, PyAny>>) -> PyResult<Py<PyDict>> {
+    guard(|| {
+        let graphs = samples
+            .iter()
+            .map(|s| graph_from_dict(py, s))
+            .collect::<PyResult<Vec<_>>>()?;
+        let batch = py.detach(|| Batch::collate(&graphs));
+        arrays_to_dict(py, batch.into_arrays())
+    })
+}
+
+/// Writes a synthetic data set (`forecasting/*.csv` + `map_files/`) to `out`; returns the number
+/// of scenes written.
+#[pyfunction]
+fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64) -> PyResult<usize> {
+    guard(|| {
+        let report = py.detach(|| graph_build::synth::generate(&out, scenes, seed, |_| {}));
+        Ok(to_py(py, report)?.scenes)
+    })
+}
 
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Dataset>()?;
+    m.add_function(wrap_pyfunction!(collate, m)?)?;
+    m.add_function(wrap_pyfunction!(synth, m)?)?;
     Ok(())
 }

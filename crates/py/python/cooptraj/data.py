@@ -1,0 +1,216 @@
+"""Map-style datasets over the Rust graph builder, and batch conversion to torch / PyG.
+
+Everything heavy runs in Rust (``cooptraj._native``); this module only keeps the constructor
+arguments (so datasets pickle into DataLoader workers) and converts arrays.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+
+if TYPE_CHECKING:  # pragma: no cover
+    import torch
+    from torch_geometric.data import HeteroData
+
+__all__ = [
+    "ArgoverseDataset",
+    "SyntheticDataset",
+    "collate",
+    "to_torch",
+    "to_hetero_data",
+]
+
+Sample = Dict[str, Any]
+PathLike = Union[str, "os.PathLike[str]"]
+
+_STRING_ARRAYS = ("actor_ids", "scene_names", "cities")
+
+
+def _default_threads() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _with_numpy_strings(arrays: Dict[str, Any]) -> Dict[str, Any]:
+    for key in _STRING_ARRAYS:
+        if key in arrays:
+            arrays[key] = np.asarray(arrays[key], dtype=str)
+    return arrays
+
+
+class ArgoverseDataset:
+    """Argoverse 1.1 forecasting scenes as graphs, built from the CSVs on every access.
+
+    ``root`` is a folder of scene CSVs (sorted by name: index ``i`` is the ``i``-th file) and
+    ``map_dir`` the folder of ``pruned_argoverse_<CITY>_<ID>_vector_map.xml`` files.
+
+    ``mode="train"`` applies the paper's training scheme: every value left ``None`` is drawn per
+    sample (theta ~ U[0, 1], beta ~ U[0, 2] per cooperative actor). ``mode="eval"`` never draws
+    the AOI through ``theta_gt``, gives it a path when ``theta_aoi`` is set, and uses theta 0,
+    beta 1 where ``None``. The draws of scene ``i`` come from ``hash(seed, epoch, scene key)``
+    only, so they do not depend on worker count or order; ``set_epoch`` changes them.
+
+    ``ds[i]`` returns a dict of NumPy arrays named as in ``docs/graph-format.md`` (the numeric
+    arrays are moved from Rust, not copied). ``ds.batch(indices)`` builds and collates in Rust on
+    all cores with the GIL released.
+    """
+
+    def __init__(
+        self,
+        root: PathLike,
+        map_dir: PathLike,
+        *,
+        mode: str = "train",
+        seed: int = 0,
+        theta_gt: Optional[float] = None,
+        theta_type: Optional[float] = None,
+        theta_aoi: bool = False,
+        beta: Optional[float] = None,
+    ) -> None:
+        self._args = dict(
+            root=os.fspath(root),
+            map_dir=os.fspath(map_dir),
+            mode=mode,
+            seed=int(seed),
+            theta_gt=theta_gt,
+            theta_type=theta_type,
+            theta_aoi=bool(theta_aoi),
+            beta=beta,
+        )
+        self._native = self._open(0)
+
+    def _open(self, epoch: int) -> _native.Dataset:
+        a = self._args
+        native = _native.Dataset(
+            a["root"],
+            a["map_dir"],
+            a["mode"],
+            a["seed"],
+            a["theta_gt"],
+            a["theta_type"],
+            a["theta_aoi"],
+            a["beta"],
+        )
+        native.epoch = epoch
+        return native
+
+    # Pickling sends the arguments and the epoch; the worker reopens the folder (maps load on
+    # first use in each process).
+    def __getstate__(self) -> Dict[str, Any]:
+        return {"args": self._args, "epoch": self.epoch}
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self._args = state["args"]
+        self._native = self._open(state["epoch"])
+
+    def __repr__(self) -> str:
+        a = self._args
+        return (
+            f"{type(self).__name__}({a['root']!r}, {a['map_dir']!r}, mode={a['mode']!r}, "
+            f"seed={a['seed']}, theta_gt={a['theta_gt']}, theta_type={a['theta_type']}, "
+            f"theta_aoi={a['theta_aoi']}, beta={a['beta']}) with {len(self)} scenes, epoch {self.epoch}"
+        )
+
+    def __len__(self) -> int:
+        return len(self._native)
+
+    def __getitem__(self, index: int) -> Sample:
+        if not isinstance(index, (int, np.integer)):
+            raise TypeError(f"dataset indices are integers, not {type(index).__name__}")
+        index = int(index)
+        if index < 0:
+            index += len(self)
+        if not 0 <= index < len(self):
+            raise IndexError(f"index {index} is out of range for {len(self)} scenes")
+        return _with_numpy_strings(self._native.get(index))
+
+    @property
+    def epoch(self) -> int:
+        """The epoch that seeds the cooperative draws."""
+        return self._native.epoch
+
+    def set_epoch(self, epoch: int) -> None:
+        """Selects the epoch: another epoch draws other cooperative information."""
+        self._native.epoch = int(epoch)
+
+    @property
+    def scene_paths(self) -> List[str]:
+        """The scene files, in index order."""
+        return self._native.scene_paths()
+
+    def batch(self, indices: Iterable[int], threads: Optional[int] = None) -> Sample:
+        """Builds and collates the graphs of ``indices`` in Rust (``threads`` defaults to the
+        cores this process may use). Bit-identical for any thread count."""
+        idx = [int(i) for i in indices]
+        n = len(self)
+        for i in idx:
+            if not 0 <= i < n:
+                raise IndexError(f"index {i} is out of range for {n} scenes")
+        return _with_numpy_strings(
+            self._native.batch(idx, _default_threads() if threads is None else int(threads))
+        )
+
+
+class SyntheticDataset(ArgoverseDataset):
+    """The synthetic twin: scenes from the generator (``cooptraj synth``).
+
+    With ``root`` holding a generated data set (``root/forecasting/*.csv`` and
+    ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes with
+    ``generator_seed`` into a cache folder (``$COOPTRAJ_CACHE`` or the temp folder) on first use;
+    the same seed always gives the same files. Keyword arguments are those of
+    :class:`ArgoverseDataset`.
+    """
+
+    def __init__(
+        self,
+        root: Optional[PathLike] = None,
+        *,
+        scenes: int = 100,
+        generator_seed: int = 0,
+        **kwargs: Any,
+    ) -> None:
+        if root is None:
+            cache = Path(os.environ.get("COOPTRAJ_CACHE", tempfile.gettempdir()))
+            root = cache / f"cooptraj-synth-{generator_seed}-{scenes}"
+            if not (root / "forecasting").is_dir():
+                _native.synth(os.fspath(root), int(scenes), int(generator_seed))
+        root = Path(root)
+        super().__init__(root / "forecasting", root / "map_files", **kwargs)
+
+
+def collate(samples: Sequence[Mapping[str, Any]]) -> Sample:
+    """Collates samples (e.g. from DataLoader workers) in Rust into one batch with PyG-style
+    offsets. Use it as ``DataLoader(..., collate_fn=cooptraj.collate)``: it runs on the calling
+    thread and touches no thread pool, so it is safe in forked workers."""
+    return _with_numpy_strings(_native.collate(list(samples)))
+
+
+def to_torch(arrays: Mapping[str, Any], device: Optional[Union[str, "torch.device"]] = None) -> Dict[str, Any]:
+    """The numeric arrays of a sample or batch as torch tensors (sharing memory on CPU); string
+    arrays stay as they are."""
+    import torch
+
+    out: Dict[str, Any] = {}
+    for key, value in arrays.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+            t = torch.from_numpy(value)
+            out[key] = t if device is None else t.to(device)
+        else:
+            out[key] = value
+    return out
+
+
+def to_hetero_data(arrays: Mapping[str, Any]) -> "HeteroData":
+    """A sample or batch as a torch_geometric ``HeteroData``; see :func:`cooptraj.pyg.to_hetero_data`."""
+    from .pyg import to_hetero_data as convert
+
+    return convert(arrays)
