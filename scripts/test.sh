@@ -1,8 +1,23 @@
 #!/usr/bin/env bash
-# README command 2: the whole test suite (formatting, lints, every test). CI runs this.
+# README command 2: the whole test suite (formatting, lints, every Rust and Python test). CI runs
+# this on a clean clone. Needs the Rust toolchain (rust-toolchain.toml) and Python >= 3.9 with
+# venv; the Python dependencies go into .venv (crates/py/requirements-dev.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
+PY=${PYTHON:-python3}
+command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.9" >&2; exit 1; }
+
+echo "== Rust: fmt, clippy, tests =="
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
+
+echo "== Python: .venv, pip install ./crates/py, ruff, pytest =="
+[ -x .venv/bin/python ] || "$PY" -m venv .venv
+.venv/bin/python -m pip install -q -r crates/py/requirements-dev.txt
+.venv/bin/python -m pip install -q ./crates/py
+.venv/bin/ruff format --check crates/py tools benches
+.venv/bin/ruff check crates/py tools benches
+cargo build --locked -q --bin cooptraj
+COOPTRAJ_CLI=target/debug/cooptraj .venv/bin/python -m pytest -q crates/py/tests

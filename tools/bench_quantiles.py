@@ -35,7 +35,8 @@ def main() -> int:
         times_ms.sort()
         print(
             f"{group.name}: scenes={len(times_ms)} median_ms={quantile(times_ms, 0.5):.3f} "
-            f"p95_ms={quantile(times_ms, 0.95):.3f} min_ms={times_ms[0]:.3f} max_ms={times_ms[-1]:.3f}"
+            f"p95_ms={quantile(times_ms, 0.95):.3f} "
+            f"min_ms={times_ms[0]:.3f} max_ms={times_ms[-1]:.3f}"
         )
     return 0
 

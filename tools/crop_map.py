@@ -9,6 +9,7 @@ pruned map), nodes renumbered 0, 1, ... in lane order.
 
     python3 tools/crop_map.py MAP.xml OUT.xml SCENE.csv [SCENE.csv ...] [--half 260]
 """
+
 import csv
 import sys
 import xml.etree.ElementTree as ET
@@ -40,8 +41,10 @@ def main() -> None:
         xs = [float(p[0]) for p in pts]
         ys = [float(p[1]) for p in pts]
         if any(
-            min(xs) - 1.9 <= cx + half and max(xs) + 1.9 >= cx - half
-            and min(ys) - 1.9 <= cy + half and max(ys) + 1.9 >= cy - half
+            min(xs) - 1.9 <= cx + half
+            and max(xs) + 1.9 >= cx - half
+            and min(ys) - 1.9 <= cy + half
+            and max(ys) + 1.9 >= cy - half
             for cx, cy in centres
         ):
             kept.append((way, pts))

@@ -8,6 +8,7 @@ test `tests/real_scenes.rs` compares against.
     python3 tools/reference_counts.py ../shared/data/argoverse1/forecasting \
         ../shared/data/argoverse1/map_files > tests/fixtures/real_scene_counts.tsv
 """
+
 import csv
 import math
 import os
@@ -82,7 +83,12 @@ def main() -> None:
         lanes = nodes = 0
         for line in maps[city]:
             xs, ys = [p[0] for p in line], [p[1] for p in line]
-            if min(xs) - 1.9 > qx1 or max(xs) + 1.9 < qx0 or min(ys) - 1.9 > qy1 or max(ys) + 1.9 < qy0:
+            if (
+                min(xs) - 1.9 > qx1
+                or max(xs) + 1.9 < qx0
+                or min(ys) - 1.9 > qy1
+                or max(ys) + 1.9 < qy0
+            ):
                 continue
             loc = [local(p) for p in line]
             lx, ly = [p[0] for p in loc], [p[1] for p in loc]

@@ -124,10 +124,10 @@ fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
         (shape, Data::U8(v))
     } else if let Some((shape, v)) = take::<bool>(value) {
         (shape, Data::Bool(v))
-    } else if let Ok(v) = value
-        .try_iter()
-        .and_then(|it| it.map(|s| s?.extract::<String>()).collect::<PyResult<Vec<_>>>())
-    {
+    } else if let Ok(v) = value.try_iter().and_then(|it| {
+        it.map(|s| s?.extract::<String>())
+            .collect::<PyResult<Vec<_>>>()
+    }) {
         (vec![v.len()], Data::Str(v))
     } else {
         return raise(
@@ -230,6 +230,16 @@ impl Dataset {
     #[setter]
     fn set_epoch(&self, epoch: u64) {
         self.epoch.store(epoch, Ordering::Relaxed);
+    }
+
+    /// Loads every city map of the map folder now (otherwise each loads on first use). Call it
+    /// before a DataLoader forks its workers: they then share the loaded maps.
+    fn load_maps(&self, py: Python<'_>) -> PyResult<()> {
+        guard(|| {
+            let maps = &self.inner.maps;
+            let r = py.detach(|| maps.cities().try_for_each(|c| maps.get(c).map(drop)));
+            to_py(py, r)
+        })
     }
 
     /// The scene files, in index order.

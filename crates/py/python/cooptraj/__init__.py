@@ -6,7 +6,14 @@ The Rust graph builder (``cooptraj._native``) as a PyTorch / PyG data loader:
 """
 
 from ._native import __version__
-from .data import ArgoverseDataset, SyntheticDataset, collate, to_hetero_data, to_torch
+from .data import (
+    ArgoverseDataset,
+    SyntheticDataset,
+    collate,
+    collate_torch,
+    to_hetero_data,
+    to_torch,
+)
 from .errors import (
     ArgumentError,
     CooptrajError,
@@ -23,6 +30,7 @@ __all__ = [
     "ArgoverseDataset",
     "SyntheticDataset",
     "collate",
+    "collate_torch",
     "to_torch",
     "to_hetero_data",
     "CooptrajError",

@@ -23,6 +23,7 @@ __all__ = [
     "ArgoverseDataset",
     "SyntheticDataset",
     "collate",
+    "collate_torch",
     "to_torch",
     "to_hetero_data",
 ]
@@ -117,7 +118,8 @@ class ArgoverseDataset:
         return (
             f"{type(self).__name__}({a['root']!r}, {a['map_dir']!r}, mode={a['mode']!r}, "
             f"seed={a['seed']}, theta_gt={a['theta_gt']}, theta_type={a['theta_type']}, "
-            f"theta_aoi={a['theta_aoi']}, beta={a['beta']}) with {len(self)} scenes, epoch {self.epoch}"
+            f"theta_aoi={a['theta_aoi']}, beta={a['beta']}) "
+            f"with {len(self)} scenes, epoch {self.epoch}"
         )
 
     def __len__(self) -> int:
@@ -141,6 +143,12 @@ class ArgoverseDataset:
     def set_epoch(self, epoch: int) -> None:
         """Selects the epoch: another epoch draws other cooperative information."""
         self._native.epoch = int(epoch)
+
+    def load_maps(self) -> "ArgoverseDataset":
+        """Loads every city map now (otherwise each loads on first use, in each worker). With
+        fork workers, call it before creating the DataLoader: the workers share the maps."""
+        self._native.load_maps()
+        return self
 
     @property
     def scene_paths(self) -> List[str]:
@@ -194,7 +202,16 @@ def collate(samples: Sequence[Mapping[str, Any]]) -> Sample:
     return _with_numpy_strings(_native.collate(list(samples)))
 
 
-def to_torch(arrays: Mapping[str, Any], device: Optional[Union[str, "torch.device"]] = None) -> Dict[str, Any]:
+def collate_torch(samples: Sequence[Mapping[str, Any]]) -> Dict[str, Any]:
+    """:func:`collate` followed by :func:`to_torch`: the ``collate_fn`` for DataLoader workers.
+    Tensors travel from the workers through shared memory, where NumPy arrays would be pickled
+    through a pipe (about 2x slower at batch 64; see BENCHMARKS.md)."""
+    return to_torch(collate(samples))
+
+
+def to_torch(
+    arrays: Mapping[str, Any], device: Optional[Union[str, "torch.device"]] = None
+) -> Dict[str, Any]:
     """The numeric arrays of a sample or batch as torch tensors (sharing memory on CPU); string
     arrays stay as they are."""
     import torch
@@ -210,7 +227,9 @@ def to_torch(arrays: Mapping[str, Any], device: Optional[Union[str, "torch.devic
 
 
 def to_hetero_data(arrays: Mapping[str, Any]) -> "HeteroData":
-    """A sample or batch as a torch_geometric ``HeteroData``; see :func:`cooptraj.pyg.to_hetero_data`."""
+    """A sample or batch as a torch_geometric ``HeteroData``.
+
+    See :func:`cooptraj.pyg.to_hetero_data`."""
     from .pyg import to_hetero_data as convert
 
     return convert(arrays)

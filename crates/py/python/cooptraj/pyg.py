@@ -50,7 +50,12 @@ def to_hetero_data(arrays: Mapping[str, Any]) -> CoopHeteroData:
     data = CoopHeteroData()
     a, lane, p, tr = data["actor"], data["lane"], data["path"], data["traj"]
     a.num_nodes = int(t["actor_pos"].shape[0])
-    a.pos, a.seq, a.is_aoi, a.kind = t["actor_pos"], t["actor_seq"], t["actor_is_aoi"], t["actor_kind"]
+    a.pos, a.seq, a.is_aoi, a.kind = (
+        t["actor_pos"],
+        t["actor_seq"],
+        t["actor_is_aoi"],
+        t["actor_kind"],
+    )
     a.gt_future, a.gt_valid = t["gt_future"], t["gt_valid"]
     lane.num_nodes = int(t["lane_ctr"].shape[0])
     lane.ctr, lane.vec, lane.turn = t["lane_ctr"], t["lane_vec"], t["lane_turn"]
