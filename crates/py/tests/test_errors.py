@@ -82,3 +82,10 @@ def test_every_error_is_a_cooptraj_error() -> None:
         cooptraj.WeightsError,
     ):
         assert issubclass(cls, cooptraj.CooptrajError)
+
+
+def test_a_rust_panic_arrives_as_cooptraj_error() -> None:
+    import cooptraj._native as native
+
+    with pytest.raises(cooptraj.CooptrajError, match="deliberate panic"):
+        native._panic_for_tests()
