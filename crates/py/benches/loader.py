@@ -3,6 +3,8 @@
 Modes:
 - ``batch``: ``dataset.batch(indices)`` in the main process (Rust builds and collates on all
   cores, GIL released), then ``cooptraj.to_torch``;
+- ``prefetch``: ``dataset.loader(64)``, the same batches built 2 ahead in a background thread
+  (what a training loop sees when its step takes no time);
 - ``loader-N``: ``torch.utils.data.DataLoader(dataset, batch_size=64, num_workers=N,
   collate_fn=cooptraj.collate_torch)`` with fork workers (tensors come back through shared
   memory);
@@ -46,6 +48,14 @@ def batches_main(ds: cooptraj.ArgoverseDataset) -> Iterator[dict]:
         for start in range(0, n - n % BATCH or n, BATCH):
             idx = [(start + i) % n for i in range(BATCH)]
             yield cooptraj.to_torch(ds.batch(idx))
+        epoch += 1
+
+
+def batches_prefetch(ds: cooptraj.ArgoverseDataset) -> Iterator[dict]:
+    epoch = 0
+    while True:
+        ds.set_epoch(epoch)
+        yield from ds.loader(BATCH)
         epoch += 1
 
 
@@ -98,7 +108,7 @@ def main() -> None:
     print(f"batch {BATCH}, torch {torch.__version__}, {args.seconds:.0f} s per row")
     print(f"{'data':<28} {'mode':<10} {'samples/s':>10}")
     for name, ds in sets:
-        rows = [("batch", lambda: batches_main(ds))]
+        rows = [("batch", lambda: batches_main(ds)), ("prefetch", lambda: batches_prefetch(ds))]
         rows += [(f"loader-{w}", lambda w=w: batches_loader(ds, w)) for w in (0, 2)]
         rows += [("loader-2-numpy", lambda: batches_loader(ds, 2, numpy=True))]
         for mode, make in rows:

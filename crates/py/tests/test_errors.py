@@ -89,3 +89,13 @@ def test_a_rust_panic_arrives_as_cooptraj_error() -> None:
 
     with pytest.raises(cooptraj.CooptrajError, match="deliberate panic"):
         native._panic_for_tests()
+
+
+def test_batch_loader_raises_build_errors(tmp_path: Path) -> None:
+    shutil.copy(SCENES / "1.csv", tmp_path / "1.csv")
+    (tmp_path / "2.csv").write_text("TIMESTAMP,TRACK_ID,OBJECT_TYPE,X,Y,CITY_NAME\n")
+    ds = cooptraj.ArgoverseDataset(tmp_path, MAPS)
+    batches = iter(ds.loader(1, shuffle=False, torch=False))
+    next(batches)
+    with pytest.raises(cooptraj.SceneError, match="2.csv"):
+        next(batches)

@@ -238,3 +238,29 @@ def test_synthetic_twin(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
         assert_same(ds[i], again[i])
     b = ds.batch(range(4))
     assert b["actor_ptr"][-1] == sum(len(ds[i]["actor_pos"]) for i in range(4))
+
+
+def test_batch_loader_prefetches_the_same_batches() -> None:
+    ds = train()
+    loader = ds.loader(2, shuffle=True, prefetch=2, torch=False)
+    idx = loader.batch_indices()
+    assert len(loader) == len(idx) == 3
+    assert sorted(i for b in idx for i in b) == list(range(len(ds)))
+    assert loader.batch_indices() == idx, "the order is seeded by (seed, epoch)"
+    got = list(loader)
+    assert len(got) == 3
+    for b, i in zip(got, idx):
+        assert_same(b, ds.batch(i))
+    assert len(ds.loader(2, drop_last=True)) == 2
+    assert [b for b in ds.loader(2, shuffle=False).batch_indices()] == [[0, 1], [2, 3], [4]]
+    ds.set_epoch(1)
+    assert ds.loader(2).batch_indices() != idx
+    pytest.importorskip("torch")
+    first = next(iter(ds.loader(2)))
+    assert first["edge_l2a"].dtype.is_floating_point is False and first["edge_l2a"].shape[0] == 2
+    # Leaving early stops the background thread.
+    import threading
+
+    for _ in ds.loader(1, prefetch=1):
+        break
+    assert not any(t.name == "cooptraj-loader" and t.is_alive() for t in threading.enumerate())

@@ -9,7 +9,18 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Dict,
+    Iterable,
+    Iterator,
+    List,
+    Mapping,
+    Optional,
+    Sequence,
+    Union,
+)
 
 import numpy as np
 
@@ -21,6 +32,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "ArgoverseDataset",
+    "BatchLoader",
     "SyntheticDataset",
     "collate",
     "collate_torch",
@@ -166,6 +178,111 @@ class ArgoverseDataset:
         return _with_numpy_strings(
             self._native.batch(idx, _default_threads() if threads is None else int(threads))
         )
+
+    def loader(
+        self,
+        batch_size: int = 64,
+        *,
+        shuffle: bool = True,
+        drop_last: bool = False,
+        prefetch: int = 2,
+        threads: Optional[int] = None,
+        torch: bool = True,
+    ) -> "BatchLoader":
+        """An iterable over batches built by :meth:`batch` in a background thread, ``prefetch``
+        batches ahead, so that building overlaps the training step (the GIL is released while
+        Rust builds). See :class:`BatchLoader`."""
+        return BatchLoader(
+            self,
+            batch_size,
+            shuffle=shuffle,
+            drop_last=drop_last,
+            prefetch=prefetch,
+            threads=threads,
+            torch=torch,
+        )
+
+
+class BatchLoader:
+    """Batches of a dataset, built ``prefetch`` ahead in a background thread.
+
+    Each ``iter()`` is one epoch: the order is a permutation seeded by ``(seed, epoch)`` of the
+    dataset when ``shuffle`` (else index order), so it is reproducible. Iterating does not change
+    the dataset's epoch; call ``dataset.set_epoch(e)`` between epochs for new draws. An error
+    while building is raised from the iteration that reaches that batch.
+    """
+
+    def __init__(
+        self,
+        dataset: ArgoverseDataset,
+        batch_size: int = 64,
+        *,
+        shuffle: bool = True,
+        drop_last: bool = False,
+        prefetch: int = 2,
+        threads: Optional[int] = None,
+        torch: bool = True,
+    ) -> None:
+        if batch_size < 1 or prefetch < 1:
+            raise ValueError("batch_size and prefetch must be at least 1")
+        self.dataset, self.batch_size = dataset, int(batch_size)
+        self.shuffle, self.drop_last, self.prefetch = shuffle, drop_last, int(prefetch)
+        self.threads, self.torch = threads, torch
+
+    def __len__(self) -> int:
+        n = len(self.dataset)
+        return n // self.batch_size if self.drop_last else -(-n // self.batch_size)
+
+    def batch_indices(self) -> List[List[int]]:
+        """The index lists of this epoch's batches, in order."""
+        n = len(self.dataset)
+        if self.shuffle:
+            seed = (self.dataset._args["seed"], self.dataset.epoch)
+            order = np.random.default_rng(list(seed)).permutation(n).tolist()
+        else:
+            order = list(range(n))
+        return [
+            order[i : i + self.batch_size]
+            for i in range(0, len(self) * self.batch_size, self.batch_size)
+        ]
+
+    def __iter__(self) -> Iterator[Dict[str, Any]]:
+        import queue
+        import threading
+
+        jobs = self.batch_indices()
+        out: "queue.Queue[tuple]" = queue.Queue(maxsize=self.prefetch)
+        stop = threading.Event()
+
+        def work() -> None:
+            for idx in jobs:
+                if stop.is_set():
+                    return
+                try:
+                    b = self.dataset.batch(idx, self.threads)
+                    out.put((to_torch(b) if self.torch else b, None))
+                except BaseException as e:  # handed to the consumer
+                    out.put((None, e))
+                    return
+            out.put((None, StopIteration()))
+
+        worker = threading.Thread(target=work, name="cooptraj-loader", daemon=True)
+        worker.start()
+        try:
+            while True:
+                batch, err = out.get()
+                if isinstance(err, StopIteration):
+                    return
+                if err is not None:
+                    raise err
+                yield batch
+        finally:
+            stop.set()
+            while worker.is_alive():  # unblock a producer waiting on a full queue
+                try:
+                    out.get_nowait()
+                except queue.Empty:
+                    worker.join(0.01)
 
 
 class SyntheticDataset(ArgoverseDataset):
