@@ -12,24 +12,48 @@ pub struct Csr {
 }
 
 impl Csr {
-    /// Builds the matrix of `n` nodes from (u, v) pairs (duplicates allowed).
+    /// Builds the matrix of `n` nodes from (u, v) pairs (duplicates allowed). Counting sort by
+    /// row, then each row sorted and deduplicated in place: no allocation per row.
+    ///
+    /// Precondition: every `u` and `v` is below `n`.
     pub fn from_pairs(n: usize, pairs: impl IntoIterator<Item = (u32, u32)>) -> Self {
-        let mut rows: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for (u, v) in pairs {
-            rows[u as usize].push(v);
+        let pairs: Vec<(u32, u32)> = pairs.into_iter().collect();
+        let mut offsets = vec![0u32; n + 1];
+        for &(u, _) in &pairs {
+            offsets[u as usize + 1] += 1;
         }
-        let mut csr = Csr {
-            offsets: Vec::with_capacity(n + 1),
-            cols: Vec::new(),
-        };
-        csr.offsets.push(0);
-        for mut r in rows {
-            r.sort_unstable();
-            r.dedup();
-            csr.cols.extend_from_slice(&r);
-            csr.offsets.push(csr.cols.len() as u32);
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
         }
-        csr
+        let mut fill = offsets.clone();
+        let mut cols = vec![0u32; pairs.len()];
+        for &(u, v) in &pairs {
+            cols[fill[u as usize] as usize] = v;
+            fill[u as usize] += 1;
+        }
+        // Sort and deduplicate each row, compacting towards the front.
+        let mut write = 0usize;
+        let mut start = 0usize;
+        for u in 0..n {
+            let end = offsets[u + 1] as usize;
+            let row = &mut cols[start..end];
+            row.sort_unstable();
+            let mut last = None;
+            let row_start = write;
+            for k in start..end {
+                let v = cols[k];
+                if last != Some(v) {
+                    cols[write] = v;
+                    write += 1;
+                    last = Some(v);
+                }
+            }
+            offsets[u] = row_start as u32;
+            start = end;
+        }
+        offsets[n] = write as u32;
+        cols.truncate(write);
+        Csr { offsets, cols }
     }
 
     /// Number of rows (nodes).

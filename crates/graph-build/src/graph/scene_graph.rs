@@ -48,8 +48,17 @@ impl Edges {
     /// From an adjacency whose row `u` lists the nodes `v` it receives from: source `v`,
     /// target `u`, ordered by target then source.
     pub fn from_csr(csr: &Csr) -> Self {
-        let pairs: Vec<(u32, u32)> = csr.pairs().map(|(u, v)| (v, u)).collect();
-        Edges::from_pairs(&pairs)
+        let e = csr.cols.len();
+        let mut index = Vec::with_capacity(2 * e);
+        index.extend(csr.cols.iter().map(|&v| v as i64));
+        for u in 0..csr.num_nodes() {
+            let n = (csr.offsets[u + 1] - csr.offsets[u]) as usize;
+            index.extend(std::iter::repeat_n(u as i64, n));
+        }
+        Edges {
+            index,
+            ..Edges::default()
+        }
     }
 
     /// Number of edges.
