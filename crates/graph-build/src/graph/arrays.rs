@@ -293,6 +293,18 @@ fn pairs(v: Vec<f32>) -> Vec<[f32; 2]> {
     v.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
 }
 
+/// A `Reader` method taking an array of one element type.
+macro_rules! typed_take {
+    ($method:ident, $variant:ident, $elem:ty, $dtype:literal) => {
+        fn $method(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<$elem>> {
+            match self.take(name, dims)? {
+                Data::$variant(v) => Ok(v),
+                other => Err(self.wrong_type(name, $dtype, &other)),
+            }
+        }
+    };
+}
+
 /// Takes arrays out of a name map, checking dtype and shape.
 struct Reader {
     arrays: HashMap<String, Array>,
@@ -338,39 +350,22 @@ impl Reader {
         )
     }
 
-    fn f32(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<f32>> {
-        match self.take(name, dims)? {
-            Data::F32(v) => Ok(v),
-            other => Err(self.wrong_type(name, "float32", &other)),
-        }
-    }
-
-    fn i64(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<i64>> {
-        match self.take(name, dims)? {
-            Data::I64(v) => Ok(v),
-            other => Err(self.wrong_type(name, "int64", &other)),
-        }
-    }
+    typed_take!(f32, F32, f32, "float32");
+    typed_take!(i64, I64, i64, "int64");
+    typed_take!(u8s, U8, u8, "uint8");
+    typed_take!(bools, Bool, bool, "bool");
+    typed_take!(strs, Str, String, "str");
 
     fn u8(&mut self, name: &str) -> Result<Vec<u8>> {
-        match self.take(name, &[None])? {
-            Data::U8(v) => Ok(v),
-            other => Err(self.wrong_type(name, "uint8", &other)),
-        }
+        self.u8s(name, &[None])
     }
 
     fn bool(&mut self, name: &str, dims: &[Option<usize>]) -> Result<Vec<bool>> {
-        match self.take(name, dims)? {
-            Data::Bool(v) => Ok(v),
-            other => Err(self.wrong_type(name, "bool", &other)),
-        }
+        self.bools(name, dims)
     }
 
     fn strings(&mut self, name: &str) -> Result<Vec<String>> {
-        match self.take(name, &[None])? {
-            Data::Str(v) => Ok(v),
-            other => Err(self.wrong_type(name, "str", &other)),
-        }
+        self.strs(name, &[None])
     }
 
     fn string(&mut self, name: &str) -> Result<String> {

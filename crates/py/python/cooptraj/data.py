@@ -179,28 +179,11 @@ class ArgoverseDataset:
             self._native.batch(idx, _default_threads() if threads is None else int(threads))
         )
 
-    def loader(
-        self,
-        batch_size: int = 64,
-        *,
-        shuffle: bool = True,
-        drop_last: bool = False,
-        prefetch: int = 2,
-        threads: Optional[int] = None,
-        torch: bool = True,
-    ) -> "BatchLoader":
-        """An iterable over batches built by :meth:`batch` in a background thread, ``prefetch``
-        batches ahead, so that building overlaps the training step (the GIL is released while
-        Rust builds). See :class:`BatchLoader`."""
-        return BatchLoader(
-            self,
-            batch_size,
-            shuffle=shuffle,
-            drop_last=drop_last,
-            prefetch=prefetch,
-            threads=threads,
-            torch=torch,
-        )
+    def loader(self, batch_size: int = 64, **options: Any) -> "BatchLoader":
+        """An iterable over batches built by :meth:`batch` in a background thread, ahead of the
+        consumer, so that building overlaps the training step (the GIL is released while Rust
+        builds). ``options`` are those of :class:`BatchLoader`."""
+        return BatchLoader(self, batch_size, **options)
 
 
 class BatchLoader:
