@@ -8,10 +8,8 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 use graph_build::argoverse1::csv::read_scene;
 use graph_build::coop::sample::{CoopConfig, Mode};
-use graph_build::dataset::{build_file, list_scenes, scene_key};
-use graph_build::graph::build_scene_graph;
+use graph_build::dataset::{build_file, list_scenes};
 use graph_build::npz::write_npz;
-use graph_build::seeding::sample_rng;
 use graph_build::{normalize, synth, MapDir, Sampling};
 
 #[derive(Parser)]
@@ -279,10 +277,7 @@ fn time_graphs(files: &[PathBuf], maps: &MapDir, sampling: &Sampling) -> graph_b
     let mut ms = Vec::with_capacity(files.len());
     for file in files {
         let t0 = Instant::now();
-        let scene = read_scene(file)?;
-        let map = maps.get(&scene.city)?;
-        let mut rng = sample_rng(sampling.seed, sampling.epoch, scene_key(file));
-        let graph = build_scene_graph(&scene, &map, &sampling.config, &mut rng)?;
+        let graph = build_file(file, maps, sampling)?;
         ms.push(t0.elapsed().as_secs_f64() * 1e3);
         std::hint::black_box(graph);
     }

@@ -128,17 +128,7 @@ fn parts(out: &mut Vec<Array>, a: Actors, l: Lanes, p: Paths, t: Trajs, f: Fusio
     out.push(xy("traj_pos", t.pos));
     out.push(arr("traj_t", vec![nt], Data::F32(t.t)));
     out.push(arr("traj_owner", vec![nt], Data::I64(t.owner)));
-    let names: Vec<&str> = f.named().iter().map(|n| n.0).collect();
-    let Fusion {
-        l2p,
-        p2a,
-        a2l,
-        t2l,
-        l2a,
-        a2a,
-        t2a,
-    } = f;
-    for (name, e) in names.into_iter().zip([l2p, p2a, a2l, t2l, l2a, a2a, t2a]) {
+    for ((name, _, _), e) in Fusion::KINDS.into_iter().zip(f.into_sets()) {
         push_edges(out, format!("edge_{name}"), e);
     }
     out.push(arr(
@@ -231,18 +221,11 @@ impl SceneGraph {
                 owner: r.i64("traj_owner", &[None])?,
             },
             fusion: {
-                let mut f = Fusion::default();
-                let slots = [
-                    &mut f.l2p, &mut f.p2a, &mut f.a2l, &mut f.t2l, &mut f.l2a, &mut f.a2a,
-                    &mut f.t2a,
-                ];
-                let named = Fusion::default()
-                    .named()
-                    .map(|(name, _, src, _)| (name, src));
-                for (slot, (name, src)) in slots.into_iter().zip(named) {
-                    *slot = r.edges(&format!("edge_{name}"), Fusion::attr_dim(src))?;
+                let mut sets = Vec::with_capacity(Fusion::KINDS.len());
+                for (name, src, _) in Fusion::KINDS {
+                    sets.push(r.edges(&format!("edge_{name}"), Fusion::attr_dim(src))?);
                 }
-                f
+                Fusion::from_sets(sets.try_into().expect("one set per kind"))
             },
         };
         if let Some(extra) = r.arrays.keys().next() {

@@ -44,6 +44,11 @@ impl LaneGraph {
     pub fn num_nodes(&self) -> usize {
         self.ctr.len()
     }
+
+    /// The cropped index (into `lanes`) of a map lane, if it is cropped.
+    pub fn cropped_index(&self, map_lane: u32) -> Option<usize> {
+        self.lanes.binary_search(&map_lane).ok()
+    }
 }
 
 /// Builds the lane nodes, dilated pre/suc edges and left/right edges for the cropped `lanes`
@@ -88,7 +93,6 @@ pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGrap
     first_node.push(g.ctr.len() as u32);
     let n = g.ctr.len();
 
-    let cropped = |lane: &u32| lanes.binary_search(lane).ok();
     let (mut pre, mut suc) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for (i, &lane) in lanes.iter().enumerate() {
         let (first, last) = (first_node[i], first_node[i + 1] - 1);
@@ -97,12 +101,12 @@ pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGrap
             suc.push((u, u + 1));
         }
         for j in map.predecessors_of(lane as usize) {
-            if let Some(j) = cropped(j) {
+            if let Some(j) = g.cropped_index(*j) {
                 pre.push((first, first_node[j + 1] - 1));
             }
         }
         for j in map.successors_of(lane as usize) {
-            if let Some(j) = cropped(j) {
+            if let Some(j) = g.cropped_index(*j) {
                 suc.push((last, first_node[j]));
             }
         }

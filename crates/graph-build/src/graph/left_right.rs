@@ -33,7 +33,7 @@ pub enum Side {
 /// ascending and `g.first_node` delimits each cropped lane's nodes.
 pub fn side_edges(map: &LaneMap, g: &LaneGraph, side: Side) -> Csr {
     let (lanes, first_node, ctr, vec) = (&g.lanes, &g.first_node, &g.ctr, &g.vec);
-    let cropped = |lane: u32| lanes.binary_search(&lane).ok().map(|i| i as u32);
+    let cropped = |lane: u32| g.cropped_index(lane).map(|i| i as u32);
     let n = ctr.len();
     let mut pairs = Vec::new();
     let mut region: Vec<u32> = Vec::new();

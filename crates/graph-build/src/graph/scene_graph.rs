@@ -203,18 +203,53 @@ pub enum NodeType {
 }
 
 impl Fusion {
+    /// Name and (source, target) node types of each edge set, in SPEC order (the order of
+    /// [`Fusion::sets`]).
+    pub const KINDS: [(&'static str, NodeType, NodeType); 7] = [
+        ("l2p", NodeType::Lane, NodeType::Path),
+        ("p2a", NodeType::Path, NodeType::Actor),
+        ("a2l", NodeType::Actor, NodeType::Lane),
+        ("t2l", NodeType::Traj, NodeType::Lane),
+        ("l2a", NodeType::Lane, NodeType::Actor),
+        ("a2a", NodeType::Actor, NodeType::Actor),
+        ("t2a", NodeType::Traj, NodeType::Actor),
+    ];
+
+    /// The edge sets in SPEC order.
+    pub fn sets(&self) -> [&Edges; 7] {
+        [
+            &self.l2p, &self.p2a, &self.a2l, &self.t2l, &self.l2a, &self.a2a, &self.t2a,
+        ]
+    }
+
+    /// The edge sets in SPEC order, moved out.
+    pub fn into_sets(self) -> [Edges; 7] {
+        [
+            self.l2p, self.p2a, self.a2l, self.t2l, self.l2a, self.a2a, self.t2a,
+        ]
+    }
+
+    /// The inverse of [`Fusion::into_sets`].
+    pub fn from_sets(sets: [Edges; 7]) -> Self {
+        let [l2p, p2a, a2l, t2l, l2a, a2a, t2a] = sets;
+        Fusion {
+            l2p,
+            p2a,
+            a2l,
+            t2l,
+            l2a,
+            a2a,
+            t2a,
+        }
+    }
+
     /// The edge sets in SPEC order with their names and (source, target) node types.
     pub fn named(&self) -> [(&'static str, &Edges, NodeType, NodeType); 7] {
-        use NodeType::*;
-        [
-            ("l2p", &self.l2p, Lane, Path),
-            ("p2a", &self.p2a, Path, Actor),
-            ("a2l", &self.a2l, Actor, Lane),
-            ("t2l", &self.t2l, Traj, Lane),
-            ("l2a", &self.l2a, Lane, Actor),
-            ("a2a", &self.a2a, Actor, Actor),
-            ("t2a", &self.t2a, Traj, Actor),
-        ]
+        let sets = self.sets();
+        std::array::from_fn(|k| {
+            let (name, src, dst) = Self::KINDS[k];
+            (name, sets[k], src, dst)
+        })
     }
 
     /// Features per edge of a fusion edge set: `[dx, dy, dist]`, plus t/H from trajectory nodes.
@@ -238,6 +273,18 @@ pub struct NodeCounts {
     pub path: usize,
     /// Trajectory nodes.
     pub traj: usize,
+}
+
+impl NodeCounts {
+    /// The count of one node type.
+    pub fn get(&self, node: NodeType) -> usize {
+        match node {
+            NodeType::Actor => self.actor,
+            NodeType::Lane => self.lane,
+            NodeType::Path => self.path,
+            NodeType::Traj => self.traj,
+        }
+    }
 }
 
 /// The graph of one scene (SPEC section 3). All positions are local-frame f32 metres.
@@ -447,31 +494,24 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
         });
     }
     let ptr = &ptr;
-    let (a, l, p, t): (fn(NodeCounts) -> usize, _, _, _) = (
-        |c: NodeCounts| c.actor,
-        |c: NodeCounts| c.lane,
-        |c: NodeCounts| c.path,
-        |c: NodeCounts| c.traj,
-    );
+    use NodeType::{Actor, Lane, Path};
     // One edge set of every graph, shifted by the source and target node type's offsets.
-    let cat = move |f: &dyn Fn(&SceneGraph) -> &Edges,
-                    src: fn(NodeCounts) -> usize,
-                    dst: fn(NodeCounts) -> usize| {
+    let cat = move |f: &dyn Fn(&SceneGraph) -> &Edges, src: NodeType, dst: NodeType| {
         Edges::concat(
             graphs
                 .iter()
                 .zip(ptr.iter())
-                .map(|(g, &o)| (f(g), src(o) as i64, dst(o) as i64)),
+                .map(|(g, o)| (f(g), o.get(src) as i64, o.get(dst) as i64)),
         )
     };
-    let levels = move |f: &dyn Fn(&SceneGraph) -> &[Edges], o: fn(NodeCounts) -> usize| {
+    let levels = move |f: &dyn Fn(&SceneGraph) -> &[Edges], o: NodeType| {
         let n = graphs.first().map_or(0, |g| f(g).len());
         (0..n).map(|k| cat(&|g| &f(g)[k], o, o)).collect::<Vec<_>>()
     };
-    let shifted = move |f: &dyn Fn(&SceneGraph) -> &[i64], o: fn(NodeCounts) -> usize| {
+    let shifted = move |f: &dyn Fn(&SceneGraph) -> &[i64], o: NodeType| {
         let mut out = Vec::new();
-        for (g, &c) in graphs.iter().zip(ptr.iter()) {
-            out.extend(f(g).iter().map(|&v| v + o(c) as i64));
+        for (g, c) in graphs.iter().zip(ptr.iter()) {
+            out.extend(f(g).iter().map(|&v| v + c.get(o) as i64));
         }
         out
     };
@@ -480,8 +520,8 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
             graphs.iter().flat_map(|g| g.$($field).+.iter().cloned()).collect()
         };
     }
-    let pre = move || levels(&|g| &g.lanes.pre, l);
-    let suc = move || levels(&|g| &g.lanes.suc, l);
+    let pre = move || levels(&|g| &g.lanes.pre, Lane);
+    let suc = move || levels(&|g| &g.lanes.suc, Lane);
     let lane_nodes = move || Lanes {
         ctr: gather!(lanes.ctr),
         vec: gather!(lanes.vec),
@@ -490,17 +530,14 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
         intersect: gather!(lanes.intersect),
         pre: Vec::new(),
         suc: Vec::new(),
-        left: cat(&|g| &g.lanes.left, l, l),
-        right: cat(&|g| &g.lanes.right, l, l),
+        left: cat(&|g| &g.lanes.left, Lane, Lane),
+        right: cat(&|g| &g.lanes.right, Lane, Lane),
     };
-    let fusion = move || Fusion {
-        l2p: cat(&|g| &g.fusion.l2p, l, p),
-        p2a: cat(&|g| &g.fusion.p2a, p, a),
-        a2l: cat(&|g| &g.fusion.a2l, a, l),
-        t2l: cat(&|g| &g.fusion.t2l, t, l),
-        l2a: cat(&|g| &g.fusion.l2a, l, a),
-        a2a: cat(&|g| &g.fusion.a2a, a, a),
-        t2a: cat(&|g| &g.fusion.t2a, t, a),
+    let fusion = move || {
+        Fusion::from_sets(std::array::from_fn(|k| {
+            let (_, src, dst) = Fusion::KINDS[k];
+            cat(&|g| g.fusion.sets()[k], src, dst)
+        }))
     };
     let rest = move || Batch {
         names: graphs.iter().map(|g| g.name.clone()).collect(),
@@ -520,20 +557,20 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
         paths: Paths {
             pos: gather!(paths.pos),
             vec: gather!(paths.vec),
-            owner: shifted(&|g| &g.paths.owner, a),
-            pre: levels(&|g| &g.paths.pre, p),
-            suc: levels(&|g| &g.paths.suc, p),
+            owner: shifted(&|g| &g.paths.owner, Actor),
+            pre: levels(&|g| &g.paths.pre, Path),
+            suc: levels(&|g| &g.paths.suc, Path),
         },
         trajs: Trajs {
             pos: gather!(trajs.pos),
             t: gather!(trajs.t),
-            owner: shifted(&|g| &g.trajs.owner, a),
+            owner: shifted(&|g| &g.trajs.owner, Actor),
         },
         fusion: Fusion::default(),
-        actor_ptr: ptr.iter().map(|c| c.actor as i64).collect(),
-        lane_ptr: ptr.iter().map(|c| c.lane as i64).collect(),
-        path_ptr: ptr.iter().map(|c| c.path as i64).collect(),
-        traj_ptr: ptr.iter().map(|c| c.traj as i64).collect(),
+        actor_ptr: ptr.iter().map(|c| c.get(Actor) as i64).collect(),
+        lane_ptr: ptr.iter().map(|c| c.get(Lane) as i64).collect(),
+        path_ptr: ptr.iter().map(|c| c.get(Path) as i64).collect(),
+        traj_ptr: ptr.iter().map(|c| c.get(NodeType::Traj) as i64).collect(),
     };
     // Five pieces of similar size; in a pool, work stealing spreads them over the threads.
     let ((pre, suc), (lanes, (fusion, mut batch))) = if parallel {
@@ -640,18 +677,18 @@ fn validate_parts(
     for (k, e) in paths.suc.iter().enumerate() {
         edge_sets.push((format!("path_suc{k}"), e, np, np, 0));
     }
-    let count = |n: NodeType| match n {
-        NodeType::Actor => na,
-        NodeType::Lane => nl,
-        NodeType::Path => np,
-        NodeType::Traj => nt,
+    let counts = NodeCounts {
+        actor: na,
+        lane: nl,
+        path: np,
+        traj: nt,
     };
     for (name, e, src, dst) in fusion.named() {
         edge_sets.push((
             format!("edge_{name}"),
             e,
-            count(src),
-            count(dst),
+            counts.get(src),
+            counts.get(dst),
             Fusion::attr_dim(src),
         ));
     }
