@@ -68,7 +68,7 @@ fn bench(c: &mut Criterion) {
     let ctx: Vec<_> = scenes
         .iter()
         .map(|s| {
-            let norm = normalize(s);
+            let norm = normalize(s).unwrap();
             let map = maps.get(&s.city).unwrap();
             let crop = map.crop(&norm.frame);
             (map, norm, crop)
@@ -84,7 +84,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function(format!("stage_normalize_crop_all_{n}_scenes"), |b| {
         b.iter(|| {
             for (s, (map, _, _)) in scenes.iter().zip(&ctx) {
-                black_box(map.crop(&normalize(s).frame));
+                black_box(map.crop(&normalize(s).unwrap().frame));
             }
         })
     });

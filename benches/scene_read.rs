@@ -24,14 +24,16 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for (path, text) in &texts {
                 let scene = parse_scene(text, path, String::new()).unwrap();
-                black_box(normalize(&scene));
+                black_box(normalize(&scene).unwrap());
             }
         })
     });
     for name in ["7.csv", "3861.csv"] {
         if let Some((path, text)) = texts.iter().find(|(p, _)| p.ends_with(name)) {
             g.bench_function(format!("parse_normalize_{name}"), |b| {
-                b.iter(|| normalize(&parse_scene(black_box(text), path, String::new()).unwrap()))
+                b.iter(|| {
+                    normalize(&parse_scene(black_box(text), path, String::new()).unwrap()).unwrap()
+                })
             });
         }
     }
@@ -40,7 +42,10 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|(path, text)| {
             let scene = parse_scene(text, path, String::new()).unwrap();
-            (maps.get(&scene.city).unwrap(), normalize(&scene).frame)
+            (
+                maps.get(&scene.city).unwrap(),
+                normalize(&scene).unwrap().frame,
+            )
         })
         .collect();
     g.bench_function(format!("lane_crop_all_{}_scenes", frames.len()), |b| {

@@ -51,7 +51,8 @@ enum Command {
         #[arg(long, required_unless_present = "time")]
         out: Option<PathBuf>,
         /// Sampling rules: eval never draws the AOI and defaults theta to 0 and beta to 1;
-        /// train draws every value not given.
+        /// train draws every value not given. A transmitted path keeps at most its first 256
+        /// points (512 m); CSV and map coordinates must lie in [-1e7, 1e7] m.
         #[arg(long, value_enum, default_value_t = ModeArg::Eval)]
         mode: ModeArg,
         /// Base seed of the per-scene generators.
@@ -69,7 +70,8 @@ enum Command {
         /// Evaluation: the AOI transmits its path.
         #[arg(long)]
         theta_aoi: bool,
-        /// Re-timing factor (>= 0) of every cooperative actor.
+        /// Re-timing factor of every cooperative actor, in [0, 4] (train default: U[0, 2) per
+        /// actor; eval default: 1).
         #[arg(long)]
         beta: Option<f64>,
         /// Build every scene without writing, then print
@@ -176,7 +178,7 @@ fn summary(inputs: &[PathBuf], maps: &Path) -> graph_build::Result<()> {
         let read_s = t0.elapsed().as_secs_f64();
         let map = maps.get(&scene.city)?; // a city's first scene loads its map: not timed
         let t1 = Instant::now();
-        let norm = normalize(&scene);
+        let norm = normalize(&scene)?;
         let lanes = map.crop(&norm.frame);
         let ms = (read_s + t1.elapsed().as_secs_f64()) * 1e3;
         let nodes: usize = lanes

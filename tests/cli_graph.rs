@@ -286,7 +286,7 @@ fn errors_name_the_culprit_and_exit_1() {
     );
     let s = s.to_str().unwrap();
     let txt = tmp.path().join("x.txt");
-    let cases: [(Vec<&str>, &str); 5] = [
+    let cases: [(Vec<&str>, &str); 7] = [
         (
             vec!["graph", "/nonexistent/9.csv", "--maps", m, "--out", o],
             "/nonexistent/9.csv",
@@ -316,6 +316,26 @@ fn errors_name_the_culprit_and_exit_1() {
         (
             vec!["graph", s, "--maps", m, "--out", txt.to_str().unwrap()],
             ".npz",
+        ),
+        // The reproduction: this used to run forever; beta lies in [0, 4].
+        (
+            vec![
+                "graph",
+                s,
+                "--maps",
+                m,
+                "--theta-gt",
+                "1",
+                "--beta",
+                "1e9",
+                "--out",
+                o,
+            ],
+            "invalid argument beta: 1000000000 is outside [0, 4]",
+        ),
+        (
+            vec!["graph", s, "--maps", m, "--beta", "4.01", "--out", o],
+            "beta",
         ),
     ];
     for (args, needle) in cases {

@@ -104,7 +104,7 @@ fn check(scene_dir: &Path, map_dir: &Path) -> usize {
         if scene.name != "35" {
             assert_eq!(
                 frame,
-                normalize(&scene).frame,
+                normalize(&scene).unwrap().frame,
                 "scene {}: the SPEC frame is LaneGCN's",
                 scene.name
             );

@@ -53,7 +53,7 @@ fn counts(scene_dir: &Path, map_dir: &Path) -> Vec<(String, [usize; 4], bool)> {
         .map(|f| {
             let scene = read_scene(f).unwrap();
             let map = maps.get(&scene.city).unwrap();
-            let norm = normalize(&scene);
+            let norm = normalize(&scene).unwrap();
             let lanes = map.crop(&norm.frame);
             let nodes = lanes
                 .iter()

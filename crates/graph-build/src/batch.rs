@@ -1,9 +1,10 @@
 //! Building many graphs at once, and collating them into a [`Batch`].
 //!
-//! With `threads > 1` the work runs on a rayon pool made for the call and dropped after it; no
-//! global pool is ever started. This matters for PyTorch's DataLoader: a process forked while a
-//! rayon pool exists inherits a pool with no threads and deadlocks on first use (rayon#708).
-//! Forked workers use `threads = 1`, which runs on the calling thread and touches no pool.
+//! With `threads > 1` the work runs on a rayon pool owned by this module, made on first use and
+//! kept per process id; rayon's global pool is never started. This matters for PyTorch's
+//! DataLoader: a process forked while a rayon pool exists inherits a pool with no threads and
+//! deadlocks on first use (rayon#708), so a forked child makes a pool of its own. Forked workers
+//! usually pass `threads = 1`, which runs on the calling thread and touches no pool.
 
 use std::sync::{Arc, Mutex};
 
@@ -17,41 +18,65 @@ use crate::graph::{Batch, SceneGraph};
 /// The pool of the last multi-threaded call, with the process id and thread count it was made
 /// for. A forked child sees another process id and makes its own (the inherited pool has no
 /// threads in the child and is leaked, never used or dropped).
+///
+/// Fork window: the mutex is held only to compare the process id and clone or swap an `Arc`,
+/// never while threads are spawned (the pool is built with the lock released). A child forked by
+/// another thread at the instant this lock is held would inherit it locked and block on its first
+/// multi-threaded call; the window is a few instructions long, where before it spanned the
+/// spawning of every thread (milliseconds). Forking from the thread that calls in here, as
+/// PyTorch's DataLoader does from the main thread, cannot hit it.
 static POOL: Mutex<Option<(u32, usize, Arc<ThreadPool>)>> = Mutex::new(None);
+
+/// The pool of this process for `threads` threads, if one was made.
+fn current_pool(threads: usize) -> Option<Arc<ThreadPool>> {
+    let slot = POOL.lock().unwrap_or_else(|e| e.into_inner());
+    match &*slot {
+        Some((pid, n, pool)) if *pid == std::process::id() && *n == threads => Some(pool.clone()),
+        _ => None,
+    }
+}
 
 /// Runs `f` on a rayon pool of `threads` threads owned by this module (made on first use, never
 /// rayon's global pool).
 fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Result<R> {
-    let pool = {
-        let mut slot = POOL.lock().unwrap_or_else(|e| e.into_inner());
-        match &*slot {
-            Some((pid, n, pool)) if *pid == std::process::id() && *n == threads => pool.clone(),
-            _ => {
-                let pool = Arc::new(
-                    rayon::ThreadPoolBuilder::new()
-                        .num_threads(threads)
-                        .thread_name(|i| format!("cooptraj-build-{i}"))
-                        .build()
-                        .map_err(|e| Error::InvalidArgument {
-                            name: "threads",
-                            detail: format!("cannot start {threads} threads: {e}"),
-                        })?,
-                );
-                if let Some((pid, _, old)) = slot.take() {
-                    if pid != std::process::id() {
-                        std::mem::forget(old); // inherited through fork: its threads are gone
-                    }
+    let pool = match current_pool(threads) {
+        Some(pool) => pool,
+        None => {
+            let pool = Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("cooptraj-build-{i}"))
+                    .build()
+                    .map_err(|e| Error::InvalidArgument {
+                        name: "threads",
+                        detail: format!("cannot start {threads} threads: {e}"),
+                    })?,
+            );
+            let old = POOL.lock().unwrap_or_else(|e| e.into_inner()).replace((
+                std::process::id(),
+                threads,
+                pool.clone(),
+            ));
+            if let Some((pid, _, old)) = old {
+                if pid != std::process::id() {
+                    std::mem::forget(old); // inherited through fork: its threads are gone
                 }
-                *slot = Some((std::process::id(), threads, pool.clone()));
-                pool
             }
+            pool
         }
     };
     Ok(pool.install(f))
 }
 
-/// Runs `job(0..n)` and returns the results in index order (the first error wins). `threads <= 1`
-/// runs on the calling thread; more threads use a pool owned by this call.
+/// The results in index order, or the error of the lowest failing index (deterministic, whatever
+/// the thread count and scheduling).
+fn in_order<T>(results: Vec<Result<T>>) -> Result<Vec<T>> {
+    results.into_iter().collect()
+}
+
+/// Runs `job(0..n)` and returns the results in index order; if several jobs fail, the error of
+/// the lowest index. `threads <= 1` runs on the calling thread; more threads use the module's
+/// pool.
 pub fn run_indexed<T: Send>(
     n: usize,
     threads: usize,
@@ -60,10 +85,13 @@ pub fn run_indexed<T: Send>(
     if threads <= 1 || n <= 1 {
         return (0..n).map(job).collect();
     }
-    in_pool(threads, || (0..n).into_par_iter().map(&job).collect())?
+    in_order(in_pool(threads, || {
+        (0..n).into_par_iter().map(&job).collect()
+    })?)
 }
 
-/// Builds the graphs of `indices` of `dataset` on `threads` threads, in the order given.
+/// Builds the graphs of `indices` of `dataset` on `threads` threads, in the order given; if
+/// several fail, the error of the lowest position in `indices`.
 pub fn build_graphs(
     dataset: &Dataset,
     indices: &[usize],
@@ -76,7 +104,8 @@ pub fn build_graphs(
 }
 
 /// Builds and collates a batch; bit-identical for any thread count. With several threads the
-/// collation and the release of the per-scene graphs run in the pool too.
+/// collation and the release of the per-scene graphs run in the pool too. If several scenes
+/// fail, the error is that of the lowest position in `indices`.
 pub fn build_batch(
     dataset: &Dataset,
     indices: &[usize],
@@ -89,10 +118,12 @@ pub fn build_batch(
         )?));
     }
     in_pool(threads, || {
-        let graphs: Vec<SceneGraph> = indices
-            .par_iter()
-            .map(|&i| dataset.get(i, sampling))
-            .collect::<Result<_>>()?;
+        let graphs: Vec<SceneGraph> = in_order(
+            indices
+                .par_iter()
+                .map(|&i| dataset.get(i, sampling))
+                .collect(),
+        )?;
         let batch = Batch::collate_in_pool(&graphs);
         graphs.into_par_iter().for_each(drop);
         Ok(batch)
@@ -125,5 +156,25 @@ mod tests {
             }
         });
         assert!(err.is_err());
+    }
+
+    #[test]
+    fn the_lowest_failing_index_is_reported() {
+        // Index 1 fails late, index 6 at once: a first-come error would usually be index 6.
+        for _ in 0..10 {
+            let err = run_indexed(8, 2, |i| match i {
+                1 => {
+                    std::thread::sleep(std::time::Duration::from_millis(30));
+                    Err(Error::NoScenes { dir: "1".into() })
+                }
+                6 => Err(Error::NoScenes { dir: "6".into() }),
+                _ => Ok(i),
+            })
+            .unwrap_err();
+            assert!(
+                matches!(&err, Error::NoScenes { dir } if dir.as_os_str() == "1"),
+                "{err}"
+            );
+        }
     }
 }

@@ -67,6 +67,30 @@ pub enum Error {
         value: String,
     },
 
+    /// A coordinate lies outside the accepted range `|v| <= 1e7` m
+    /// ([`crate::scene::MAX_ABS_COORD_M`]).
+    #[error("{path}:{line}: column {column}: {value:?} is outside the accepted coordinate range [-1e7, 1e7] m")]
+    CoordinateRange {
+        /// File at fault.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// Column name.
+        column: &'static str,
+        /// The offending text.
+        value: String,
+    },
+
+    /// A scene breaks an invariant of [`crate::Scene`] that graph building needs (a scene built
+    /// by hand rather than by a reader), or its AOI is not kept after normalisation.
+    #[error("scene {scene}: {detail}")]
+    InvalidScene {
+        /// Scene name.
+        scene: String,
+        /// What is wrong.
+        detail: String,
+    },
+
     /// Two rows give the same (track, object type, timestamp).
     #[error("{path}:{line}: duplicate row for track {track} at timestamp {timestamp} (first seen on line {first_line})")]
     DuplicateRow {

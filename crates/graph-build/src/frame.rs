@@ -7,7 +7,8 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::scene::{Scene, NOW_STEP};
+use crate::error::{Error, Result};
+use crate::scene::{ObjectType, Scene, MAX_ABS_COORD_M, NOW_STEP};
 
 /// Half-size of the region kept around the AOI, metres (local frame `[-100, 100]^2`).
 pub const PRED_RANGE_M: f64 = 100.0;
@@ -41,10 +42,10 @@ impl Frame {
     /// Heading point: the AOI at step 18; if it lies less than 1 cm from the origin (or step 18 is
     /// unobserved), the last earlier step of the AOI's unbroken history at least 1 cm away; if
     /// there is none, `theta = 0`.
+    ///
+    /// Precondition: the scene passed [`check_scene`] (track 0 is the AGENT, observed at step 19).
     pub fn of_aoi(scene: &Scene) -> Self {
-        let now = scene
-            .position(0, NOW_STEP)
-            .expect("Scene invariant: the AGENT is observed at step 19");
+        let now = scene.position(0, NOW_STEP).unwrap_or_default();
         let origin = [now[0] as f32, now[1] as f32];
         let o = [origin[0] as f64, origin[1] as f64];
         let mut theta = 0.0;
@@ -130,8 +131,54 @@ pub struct Normalized {
     pub actors: KeptActors,
 }
 
+/// Checks the invariants of [`Scene`] that normalisation relies on, for scenes that did not come
+/// from a reader: consistent array lengths, track 0 the AGENT and observed at step 19, every
+/// observed position finite with `|x|, |y| <= MAX_ABS_COORD_M`.
+pub fn check_scene(scene: &Scene) -> Result<()> {
+    let fail = |detail: String| {
+        Err(Error::InvalidScene {
+            scene: scene.name.clone(),
+            detail,
+        })
+    };
+    let cells = scene.num_tracks() * scene.num_steps();
+    if scene.object_types.len() != scene.num_tracks()
+        || scene.xy_m.len() != cells
+        || scene.observed.len() != cells
+        || scene.num_steps() <= NOW_STEP
+    {
+        return fail(format!(
+            "inconsistent arrays: {} tracks, {} types, {} steps, {} positions, {} flags",
+            scene.num_tracks(),
+            scene.object_types.len(),
+            scene.num_steps(),
+            scene.xy_m.len(),
+            scene.observed.len()
+        ));
+    }
+    if scene.object_types.first() != Some(&ObjectType::Agent)
+        || scene.position(0, NOW_STEP).is_none()
+    {
+        return fail("track 0 must be the AGENT, observed at step 19".into());
+    }
+    let bad = (0..cells)
+        .find(|&k| scene.observed[k] && !scene.xy_m[k].iter().all(|v| v.abs() <= MAX_ABS_COORD_M));
+    if let Some(k) = bad {
+        let (track, step) = (k / scene.num_steps(), k % scene.num_steps());
+        return fail(format!(
+            "track {} step {step}: position {:?} is outside [-1e7, 1e7] m or not finite",
+            scene.track_ids[track], scene.xy_m[k]
+        ));
+    }
+    Ok(())
+}
+
 /// Normalises a scene: the AOI frame, the kept actors and their histories (SPEC section 1).
-pub fn normalize(scene: &Scene) -> Normalized {
+///
+/// Errors ([`Error::InvalidScene`], naming the scene): the scene fails [`check_scene`], or its
+/// AOI is not kept (its local position is not inside `[-100, 100]^2`).
+pub fn normalize(scene: &Scene) -> Result<Normalized> {
+    check_scene(scene)?;
     let frame = Frame::of_aoi(scene);
     let mut actors = KeptActors::default();
     let range = PRED_RANGE_M as f32;
@@ -151,5 +198,14 @@ pub fn normalize(scene: &Scene) -> Normalized {
         actors.history_start.push(start as u8);
         actors.pos_now.push(q);
     }
-    Normalized { frame, actors }
+    if actors.track.first() != Some(&0) {
+        return Err(Error::InvalidScene {
+            scene: scene.name.clone(),
+            detail: format!(
+                "the AOI is not kept after normalisation (frame origin {:?})",
+                frame.origin
+            ),
+        });
+    }
+    Ok(Normalized { frame, actors })
 }

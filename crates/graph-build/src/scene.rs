@@ -14,6 +14,10 @@ pub const HISTORY_STEPS: usize = 20;
 pub const FUTURE_STEPS: usize = 30;
 /// Steps in a full train/val scene, T = T_h + H.
 pub const TOTAL_STEPS: usize = HISTORY_STEPS + FUTURE_STEPS;
+/// Largest accepted absolute value of a city-frame coordinate, metres (10,000 km; Argoverse city
+/// coordinates are below 10 km). The readers reject larger values, so every local-frame value
+/// (a difference of two such coordinates, rotated) is far inside the f32 range.
+pub const MAX_ABS_COORD_M: f64 = 1e7;
 
 /// Argoverse 1 `OBJECT_TYPE`.
 ///
@@ -82,7 +86,8 @@ impl fmt::Display for City {
 /// Invariants (upheld by the readers): track 0 is the only AGENT track and is observed at
 /// [`NOW_STEP`]; `20 <= num_steps() <= 50`; `xy_m` and `observed` have
 /// `num_tracks() * num_steps()` entries; unobserved cells hold `[0.0, 0.0]`; every observed
-/// position is finite.
+/// position is finite with `|x|, |y| <= MAX_ABS_COORD_M` (graph building checks this again and
+/// names the scene if a hand-made scene breaks it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Scene name (the CSV file stem, e.g. `"2645"`).

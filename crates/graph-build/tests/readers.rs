@@ -37,7 +37,7 @@ fn hand_scene_steps_order_and_histories() {
     );
     assert_eq!(scene.position(2, 4), Some([-56.0, -3.5]));
 
-    let norm = normalize(&scene);
+    let norm = normalize(&scene).unwrap();
     // Heading from step 18 (-1, 0) relative to the origin: theta = pi - atan2(0, -1) = 0.
     assert_eq!(norm.frame.origin, [0.0, 0.0]);
     assert_eq!(norm.frame.theta, 0.0);
@@ -77,7 +77,7 @@ fn hand_map_topology_and_crop() {
     assert_eq!(map.lane_box(2), [20.0 - 1.9, -1.9, 27.0 + 1.9, 7.0 + 1.9]);
 
     let scene = read_scene(&fixtures().join("hand/forecasting/hand.csv")).unwrap();
-    let frame = normalize(&scene).frame;
+    let frame = normalize(&scene).unwrap().frame;
     // 200 is outside the +-200 m query; 300 is inside it but its local x range [150, 160] lies
     // beyond 100 m; 301 starts at x = 99 and is kept whole.
     assert_eq!(map.crop(&frame), [0, 1, 2, 3, 6]);
@@ -102,7 +102,7 @@ fn rotated_frame_matches_hand_computation() {
         text += &format!("{k},a,AGENT,100.0,{},HND\n", 200 + k);
     }
     let scene = parse_scene(&text, Path::new("north.csv"), "north".into()).unwrap();
-    let norm = normalize(&scene);
+    let norm = normalize(&scene).unwrap();
     assert_eq!(norm.frame.origin, [100.0, 219.0]);
     assert_eq!(norm.frame.theta, std::f64::consts::PI * 1.5);
     let q = norm.frame.to_local([100.0, 229.0]);
@@ -119,14 +119,17 @@ fn stationary_aoi_takes_heading_from_earlier_step() {
         text += &format!("{k},a,AGENT,0.0,{},HND\n", k.min(17));
     }
     let scene = parse_scene(&text, Path::new("s.csv"), "s".into()).unwrap();
-    assert_eq!(normalize(&scene).frame.theta, std::f64::consts::PI * 1.5);
+    assert_eq!(
+        normalize(&scene).unwrap().frame.theta,
+        std::f64::consts::PI * 1.5
+    );
     // Never moving: theta = 0.
     let text: String =
         std::iter::once("TIMESTAMP,TRACK_ID,OBJECT_TYPE,X,Y,CITY_NAME\n".to_string())
             .chain((0..20).map(|k| format!("{k},a,AGENT,3.0,4.0,HND\n")))
             .collect();
     let scene = parse_scene(&text, Path::new("s.csv"), "s".into()).unwrap();
-    assert_eq!(normalize(&scene).frame.theta, 0.0);
+    assert_eq!(normalize(&scene).unwrap().frame.theta, 0.0);
 }
 
 #[test]
@@ -264,6 +267,49 @@ fn nan_and_inf_are_rejected() {
 }
 
 #[test]
+fn coordinates_outside_the_accepted_range_name_the_line() {
+    // The issue's case: an AGENT at X = 1e39 used to give a graph whose origin was inf.
+    for (bad, column) in [("1e39", "X"), ("-10000000.5", "X"), ("2e7", "Y")] {
+        let row = if column == "X" {
+            format!("3.5,a,AGENT,{bad},1.0")
+        } else {
+            format!("3.5,a,AGENT,3.0,{bad}")
+        };
+        let text = valid_rows().replacen("3.5,a,AGENT,3.0,1.0", &row, 1);
+        let e = parse_err(&text);
+        assert!(
+            matches!(&e, Error::CoordinateRange { line: 8, column: c, .. } if *c == column),
+            "{bad}: {e}"
+        );
+        assert!(e.to_string().starts_with("bad.csv:8:"), "{e}");
+    }
+    // The bound itself is accepted.
+    let text = valid_rows().replacen("3.5,a,AGENT,3.0,1.0", "3.5,a,AGENT,-1e7,1e7", 1);
+    parse_scene(&text, Path::new("ok.csv"), "ok".into()).unwrap();
+}
+
+#[test]
+fn hand_made_scene_with_an_out_of_range_aoi_is_named() {
+    // A scene built in code skips the reader's check; normalisation names the scene instead of
+    // returning a frame with an infinite origin.
+    let mut scene = parse_scene(&valid_rows(), Path::new("ok.csv"), "ok".into()).unwrap();
+    let k = 19; // track 0 (the AGENT), step 19
+    scene.xy_m[k] = [1e39, 1.0];
+    let e = normalize(&scene).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidScene { scene, detail } if scene == "ok" && detail.contains("track a step 19")),
+        "{e}"
+    );
+    scene.xy_m[k] = [f64::NAN, 1.0];
+    assert!(matches!(normalize(&scene), Err(Error::InvalidScene { .. })));
+    // The AGENT moved to another track index: named, not a panic.
+    let mut swapped = parse_scene(&valid_rows(), Path::new("ok.csv"), "ok".into()).unwrap();
+    swapped.object_types.swap(0, 1);
+    let e = normalize(&swapped).unwrap_err();
+    assert!(e.to_string().contains("track 0 must be the AGENT"), "{e}");
+}
+
+#[test]
 fn unknown_object_type() {
     let text = valid_rows().replacen(",AV,", ",CAR,", 1);
     assert!(matches!(
@@ -386,6 +432,15 @@ fn map_err(xml: &str) -> Error {
 }
 
 #[test]
+fn map_coordinates_outside_the_accepted_range_name_the_line() {
+    let xml = "<ArgoverseVectorMap>\n<node id=\"0\" x=\"0\" y=\"0\" />\n\
+               <node id=\"1\" x=\"1e39\" y=\"0\" />\n</ArgoverseVectorMap>\n";
+    let e = map_err(xml);
+    assert!(matches!(e, Error::MapXml { line: 3, .. }), "{e}");
+    assert!(e.to_string().contains("outside the accepted range"), "{e}");
+}
+
+#[test]
 fn dangling_node_ref() {
     let xml = "<ArgoverseVectorMap>\n<node id=\"0\" x=\"0\" y=\"0\" />\n<way lane_id=\"5\">\n\
                <nd ref=\"0\" />\n<nd ref=\"7\" />\n</way>\n</ArgoverseVectorMap>\n";
@@ -441,45 +496,8 @@ fn malformed_xml() {
     assert!(matches!(map_err(""), Error::EmptyFile { .. }));
 }
 
-// ---------------------------------------------------------------- no panic on any input
-
-/// Overwrites bytes at the given positions (modulo the length), then truncates to `cut` bytes.
-fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8)], cut: usize) -> Vec<u8> {
-    for &(pos, b) in edits {
-        let n = bytes.len();
-        bytes[pos % n] = b;
-    }
-    bytes.truncate(cut.max(1).min(bytes.len()));
-    bytes
-}
-
-proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
-
-    /// Random edits of a valid scene (byte overwrites, truncation) give Ok or an error, never a
-    /// panic.
-    #[test]
-    fn csv_reader_never_panics(
-        edits in proptest::collection::vec((0usize..2000, 0u8..128), 0..6),
-        cut in 0usize..2000,
-    ) {
-        let bytes = mutate(valid_rows().into_bytes(), &edits, cut);
-        if let Ok(text) = std::str::from_utf8(&bytes) {
-            let _ = parse_scene(text, Path::new("fuzz.csv"), "fuzz".into());
-        }
-    }
-
-    /// The same for the map reader, on the hand-made map.
-    #[test]
-    fn map_reader_never_panics(
-        edits in proptest::collection::vec((0usize..6000, 0u8..128), 0..6),
-        cut in 0usize..6000,
-    ) {
-        let path = fixtures().join("hand/map_files/pruned_argoverse_HND_1_vector_map.xml");
-        let bytes = mutate(std::fs::read(path).unwrap(), &edits, cut);
-        let _ = parse_map(&bytes, Path::new("fuzz.xml"), City("T".into()));
-    }
-}
+// Random edits of scene and map files, taken on through the full graph build, are in
+// `tests/robustness.rs`.
 
 // ---------------------------------------------------------------- lane graph (hand-computed)
 
@@ -488,7 +506,7 @@ fn hand_lane_graph() {
     use graph_build::graph::lanes::build_lane_graph;
     let map = hand_map();
     let scene = read_scene(&fixtures().join("hand/forecasting/hand.csv")).unwrap();
-    let frame = normalize(&scene).frame;
+    let frame = normalize(&scene).unwrap().frame;
     let crop = map.crop(&frame);
     let g = build_lane_graph(&map, &frame, &crop);
     // Lanes 100 (nodes 0, 1), 101 (2, 3), 102 (4, 5), 110 (6), 301 (7, 8).

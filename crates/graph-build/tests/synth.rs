@@ -90,7 +90,7 @@ fn output_reads_back_with_the_argoverse_readers() {
         for w in scene.timestamps_s.windows(2) {
             assert!((w[1] - w[0] - 0.1).abs() < 1e-6);
         }
-        let norm = normalize(&scene);
+        let norm = normalize(&scene).unwrap();
         assert!(norm.actors.len() >= 2, "AGENT and AV are kept");
         assert!(
             !map.crop(&norm.frame).is_empty(),

@@ -9,7 +9,9 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::scene::{City, ObjectType, Scene, TrackId, HISTORY_STEPS, NOW_STEP, TOTAL_STEPS};
+use crate::scene::{
+    City, ObjectType, Scene, TrackId, HISTORY_STEPS, MAX_ABS_COORD_M, NOW_STEP, TOTAL_STEPS,
+};
 
 const COLUMNS: [&str; 6] = [
     "TIMESTAMP",
@@ -126,8 +128,8 @@ pub fn parse_scene(text: &str, path: &Path, name: String) -> Result<Scene> {
                 "AGENT, AV or OTHERS",
             )
         })?;
-        let x = parse_f64(fields[3], "X", path, line_no)?;
-        let y = parse_f64(fields[4], "Y", path, line_no)?;
+        let x = parse_coordinate(fields[3], "X", path, line_no)?;
+        let y = parse_coordinate(fields[4], "Y", path, line_no)?;
         let row_city = trim(fields[5]);
         match city {
             None => {
@@ -297,6 +299,20 @@ fn parse_f64(text: &str, column: &'static str, path: &Path, line: usize) -> Resu
         .map_err(|_| field_error(path, line, column, text, "a decimal number"))?;
     if !v.is_finite() {
         return Err(Error::NonFinite {
+            path: path.to_path_buf(),
+            line,
+            column,
+            value: text.to_string(),
+        });
+    }
+    Ok(v)
+}
+
+/// A position column: a finite number with `|v| <= MAX_ABS_COORD_M`, metres.
+fn parse_coordinate(text: &str, column: &'static str, path: &Path, line: usize) -> Result<f64> {
+    let v = parse_f64(text, column, path, line)?;
+    if v.abs() > MAX_ABS_COORD_M {
+        return Err(Error::CoordinateRange {
             path: path.to_path_buf(),
             line,
             column,

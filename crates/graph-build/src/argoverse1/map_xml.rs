@@ -14,7 +14,7 @@ use quick_xml::Reader;
 
 use crate::error::{Error, Result};
 use crate::map::{parse_map_file_name, LaneMap, LaneRecord, TurnDirection};
-use crate::scene::City;
+use crate::scene::{City, MAX_ABS_COORD_M};
 
 /// Reads a map file. The city comes from the file name
 /// (`pruned_argoverse_<CITY>_<ID>_vector_map.xml`), or is `"UNKNOWN"` for other names.
@@ -90,8 +90,8 @@ pub fn parse_map(bytes: &[u8], path: &Path, city: City) -> Result<LaneMap> {
         match e.name().as_ref() {
             "node" => {
                 let id = attr_u64(&e, "id", offset, &err)?;
-                let x = attr_f64(&e, "x", offset, &err)?;
-                let y = attr_f64(&e, "y", offset, &err)?;
+                let x = attr_coordinate(&e, "x", offset, &err)?;
+                let y = attr_coordinate(&e, "y", offset, &err)?;
                 if nodes.insert(id, [x, y]).is_some() {
                     return Err(err(offset, format!("node id {id} is defined twice")));
                 }
@@ -286,6 +286,23 @@ fn attr_f64(
             format!("attribute {}: expected a finite number, found {s:?}", name),
         )),
     }
+}
+
+/// A node coordinate: a finite number with `|v| <= MAX_ABS_COORD_M`, metres.
+fn attr_coordinate(
+    e: &BytesStart<'_>,
+    name: &str,
+    offset: usize,
+    err: &impl Fn(usize, String) -> Error,
+) -> Result<f64> {
+    let v = attr_f64(e, name, offset, err)?;
+    if v.abs() > MAX_ABS_COORD_M {
+        return Err(err(
+            offset,
+            format!("attribute {name}: {v} m is outside the accepted range [-1e7, 1e7] m"),
+        ));
+    }
+    Ok(v)
 }
 
 /// Writes lanes in the official XML layout: all `<node>`s (numbered 0, 1, ... lane after lane),

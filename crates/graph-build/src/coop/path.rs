@@ -3,10 +3,13 @@
 
 /// Arc-length spacing of path points, metres.
 pub const PATH_SPACING_M: f64 = 2.0;
+/// Most points a path keeps (SPEC section 2 decision): its first 256, i.e. 512 m.
+pub const MAX_PATH_POINTS: usize = 256;
 
-/// Points at arc length `s = 2, 4, ... <= total length` along `polyline` (metres; the start
-/// point itself is not included). If the polyline is shorter than 2 m the path is one point, its
-/// last point (`q(H)`).
+/// Points at arc length `s = 2, 4, ... <= min(total length, 512 m)` along `polyline` (metres;
+/// the start point itself is not included): at most [`MAX_PATH_POINTS`], and the walk stops
+/// there, so the work is bounded whatever the polyline's length. If the polyline is shorter than
+/// 2 m the path is one point, its last point (`q(H)`).
 ///
 /// Preconditions: `polyline.len() >= 1`; finite coordinates. Zero-length segments are allowed.
 pub fn resample_path(polyline: &[[f64; 2]]) -> Vec<[f64; 2]> {
@@ -18,6 +21,9 @@ pub fn resample_path(polyline: &[[f64; 2]]) -> Vec<[f64; 2]> {
         let len = (b[0] - a[0]).hypot(b[1] - a[1]);
         let s1 = s0 + len;
         while next_s <= s1 && len > 0.0 {
+            if out.len() == MAX_PATH_POINTS {
+                return out;
+            }
             let u = (next_s - s0) / len;
             out.push([a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])]);
             next_s += PATH_SPACING_M;
@@ -68,6 +74,21 @@ mod tests {
             [[5.0, 5.0]],
             "a stationary actor"
         );
+    }
+
+    #[test]
+    fn long_paths_keep_their_first_256_points() {
+        // 10 km in one segment: 5,000 points without the cap; the first 256 are kept.
+        let pts = resample_path(&[[0.0, 0.0], [10_000.0, 0.0]]);
+        assert_eq!(pts.len(), MAX_PATH_POINTS);
+        assert_eq!(pts[0], [2.0, 0.0]);
+        assert_eq!(pts[255], [512.0, 0.0]);
+        // Exactly 512 m: all 256 points; 514 m: still 256.
+        assert_eq!(resample_path(&[[0.0, 0.0], [0.0, 512.0]]).len(), 256);
+        assert_eq!(resample_path(&[[0.0, 0.0], [0.0, 514.0]]).len(), 256);
+        // A corrupt 1e9 m jump returns at once with 256 points (the walk stops at the cap).
+        let pts = resample_path(&[[0.0, 0.0], [1.0, 0.0], [1e9, 1e9]]);
+        assert_eq!(pts.len(), 256);
     }
 
     #[test]

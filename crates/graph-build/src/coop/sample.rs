@@ -5,6 +5,11 @@ use rand::Rng;
 
 use crate::error::{Error, Result};
 
+/// Largest accepted beta (SPEC section 2 decision): beta lies in `[0, MAX_BETA]`.
+pub const MAX_BETA: f64 = 4.0;
+/// Training draws beta from `U[0, TRAIN_BETA_MAX)` per cooperative actor.
+pub const TRAIN_BETA_MAX: f64 = 2.0;
+
 /// What an actor transmits; the values are those of the `actor_kind` array.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[repr(u8)]
@@ -40,7 +45,8 @@ pub struct CoopConfig {
     pub theta_type: Option<f64>,
     /// Evaluation only: the AOI transmits its path.
     pub theta_aoi: bool,
-    /// Re-timing factor, `>= 0`; `None`: U[0,2) per cooperative actor in training, 1 in evaluation.
+    /// Re-timing factor in `[0, 4]`; `None`: U[0,2) per cooperative actor in training, 1 in
+    /// evaluation.
     pub beta: Option<f64>,
 }
 
@@ -58,10 +64,10 @@ impl CoopConfig {
             }
         }
         if let Some(b) = self.beta {
-            if !(b.is_finite() && b >= 0.0) {
+            if !(0.0..=MAX_BETA).contains(&b) {
                 return Err(Error::InvalidArgument {
                     name: "beta",
-                    detail: format!("{b} is not a finite number >= 0"),
+                    detail: format!("{b} is outside [0, {MAX_BETA}]"),
                 });
             }
         }
@@ -131,7 +137,7 @@ pub fn draw(is_candidate: &[bool], config: &CoopConfig, rng: &mut impl Rng) -> R
         .map(|&kind| match (kind, config.beta) {
             (CoopKind::None, _) => 1.0,
             (_, Some(b)) => b,
-            (_, None) if train => rng.random_range(0.0..2.0),
+            (_, None) if train => rng.random_range(0.0..TRAIN_BETA_MAX),
             (_, None) => 1.0,
         })
         .collect();
@@ -261,6 +267,17 @@ mod tests {
     }
 
     #[test]
+    fn beta_bounds_are_inclusive() {
+        for b in [0.0, 4.0] {
+            let cfg = CoopConfig {
+                beta: Some(b),
+                ..Default::default()
+            };
+            assert!(cfg.validate().is_ok(), "beta = {b}");
+        }
+    }
+
+    #[test]
     fn bad_settings_are_rejected() {
         for cfg in [
             CoopConfig {
@@ -273,6 +290,18 @@ mod tests {
             },
             CoopConfig {
                 beta: Some(f64::NAN),
+                ..Default::default()
+            },
+            CoopConfig {
+                beta: Some(4.000001),
+                ..Default::default()
+            },
+            CoopConfig {
+                beta: Some(1e9),
+                ..Default::default()
+            },
+            CoopConfig {
+                beta: Some(-0.0001),
                 ..Default::default()
             },
             CoopConfig {

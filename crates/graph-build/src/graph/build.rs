@@ -16,9 +16,12 @@ use crate::map::LaneMap;
 use crate::scene::Scene;
 
 /// Builds the graph of `scene` on `map` with cooperative information drawn from `rng` under
-/// `config`. The result passes [`SceneGraph::validate`].
+/// `config`. The result has passed [`SceneGraph::validate`] (always, in release builds too: it
+/// costs under 3 % of the build, BENCHMARKS.md), so it holds no NaN or inf.
 ///
-/// Errors: the map is for another city; `config` is out of range.
+/// Errors: the map is for another city; `config` is out of range; the scene is malformed or its
+/// AOI is not kept ([`crate::Error::InvalidScene`]); a graph invariant fails
+/// ([`crate::Error::InvalidGraph`], a bug).
 pub fn build_scene_graph(
     scene: &Scene,
     map: &LaneMap,
@@ -32,12 +35,12 @@ pub fn build_scene_graph(
             map_city: map.city.0.clone(),
         });
     }
-    let norm = normalize(scene);
+    let norm = normalize(scene)?;
     let lane_graph = build_lane_graph(map, &norm.frame, &map.crop(&norm.frame));
     let (actors, paths, trajs) = cooperative_parts(scene, &norm, config, rng)?;
     let lanes = lane_arrays(lane_graph);
     let fusion = fusion_edges(&actors, &lanes, &paths, &trajs);
-    Ok(SceneGraph {
+    let graph = SceneGraph {
         name: scene.name.clone(),
         city: scene.city.0.clone(),
         origin: norm.frame.origin,
@@ -47,7 +50,9 @@ pub fn build_scene_graph(
         paths,
         trajs,
         fusion,
-    })
+    };
+    graph.validate()?;
+    Ok(graph)
 }
 
 /// Samples the cooperative information of a normalised scene and builds the actor, path and
