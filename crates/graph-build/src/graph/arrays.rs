@@ -5,9 +5,9 @@
 
 use std::collections::HashMap;
 
-use super::scene_graph::{
-    Actors, Batch, Edges, Fusion, Lanes, Paths, SceneGraph, Trajs, SEQ_CHANNELS,
-};
+use super::edges::Edges;
+use super::fusion_kinds::Fusion;
+use super::scene_graph::{Actors, Batch, Lanes, Paths, SceneGraph, Trajs, SEQ_CHANNELS};
 use crate::error::{Error, Result};
 use crate::scene::{FUTURE_STEPS, TOTAL_STEPS};
 

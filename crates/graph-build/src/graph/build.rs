@@ -4,10 +4,11 @@
 use rand::Rng;
 
 use super::actors::{actor_arrays, cooperative_futures, futures};
+use super::edges::Edges;
 use super::fusion::fusion_edges;
 use super::lanes::{build_lane_graph, LaneGraph};
 use super::paths::build_paths;
-use super::scene_graph::{Actors, Edges, Lanes, Paths, SceneGraph, Trajs};
+use super::scene_graph::{Actors, Lanes, Paths, SceneGraph, Trajs};
 use super::trajs::build_trajs;
 use crate::coop::sample::{draw, CoopConfig, CoopKind};
 use crate::error::{Error, Result};

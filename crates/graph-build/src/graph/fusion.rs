@@ -4,7 +4,9 @@
 //! are `[dx, dy, dist]` with `(dx, dy) = pos_target - pos_source`; T2L and T2A append the source's
 //! t/H. Every edge set is ordered by target, then source.
 
-use super::scene_graph::{Actors, Edges, Fusion, Lanes, Paths, Trajs};
+use super::edges::Edges;
+use super::fusion_kinds::Fusion;
+use super::scene_graph::{Actors, Lanes, Paths, Trajs};
 use super::spatial::{self, Method, PointIndex};
 
 /// Lane-to-path, actor-to-lane, trajectory-to-lane and lane-to-actor radius, metres.

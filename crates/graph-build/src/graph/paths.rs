@@ -2,7 +2,8 @@
 //! pre/suc edges along the path at dilations 1, 2, 4, 8. Paths of different actors never connect.
 
 use super::dilate::{dilations, Csr};
-use super::scene_graph::{Edges, Paths};
+use super::edges::Edges;
+use super::scene_graph::Paths;
 use crate::coop::path::resample_path;
 
 /// Number of path pre/suc dilation levels: 1, 2, 4, 8.

@@ -1,0 +1,246 @@
+//! The invariant checks of `docs/graph-format.md`: [`SceneGraph::validate`] and
+//! [`Batch::validate`].
+
+use super::edges::Edges;
+use super::fusion_kinds::{Fusion, NodeCounts, NodeType};
+use super::scene_graph::{Actors, Batch, Lanes, Paths, SceneGraph, Trajs, SEQ_CHANNELS};
+use crate::error::{Error, Result};
+use crate::scene::{FUTURE_STEPS, TOTAL_STEPS};
+
+impl SceneGraph {
+    /// Checks the invariants of `docs/graph-format.md`: array lengths agree with the node
+    /// counts, every edge index is in bounds for its node types, features are finite, the AOI is
+    /// actor 0, owners own what they should.
+    pub fn validate(&self) -> Result<()> {
+        validate_parts(
+            &self.name,
+            &self.actors,
+            &self.lanes,
+            &self.paths,
+            &self.trajs,
+            &self.fusion,
+        )?;
+        let fail = |array: &str, detail: String| invalid(&self.name, array, detail);
+        if self.actors.pos.is_empty() || !self.actors.is_aoi[0] {
+            return Err(fail("actor_is_aoi", "actor 0 must be the AOI".into()));
+        }
+        if self.actors.is_aoi.iter().filter(|&&a| a).count() != 1 {
+            return Err(fail("actor_is_aoi", "exactly one AOI per scene".into()));
+        }
+        if !self
+            .origin
+            .iter()
+            .chain(self.rotation.as_flattened())
+            .all(|v| v.is_finite())
+        {
+            return Err(fail("origin", "frame is not finite".into()));
+        }
+        Ok(())
+    }
+}
+
+impl Batch {
+    /// Checks the invariants of every array (as [`SceneGraph::validate`], over the batch), and
+    /// that every edge stays inside one graph.
+    pub fn validate(&self) -> Result<()> {
+        validate_parts(
+            "batch",
+            &self.actors,
+            &self.lanes,
+            &self.paths,
+            &self.trajs,
+            &self.fusion,
+        )?;
+        let b = self.len();
+        for (name, ptr, n) in [
+            ("actor_ptr", &self.actor_ptr, self.actors.pos.len()),
+            ("lane_ptr", &self.lane_ptr, self.lanes.ctr.len()),
+            ("path_ptr", &self.path_ptr, self.paths.pos.len()),
+            ("traj_ptr", &self.traj_ptr, self.trajs.pos.len()),
+        ] {
+            if ptr.len() != b + 1
+                || ptr[0] != 0
+                || ptr[b] as usize != n
+                || ptr.windows(2).any(|w| w[0] > w[1])
+            {
+                return Err(invalid(
+                    "batch",
+                    name,
+                    format!("not the offsets of {b} graphs over {n} nodes"),
+                ));
+            }
+        }
+        let graph_of = |ptr: &[i64], i: i64| ptr.partition_point(|&p| p <= i) - 1;
+        let check = |name: &str, e: &Edges, sp: &[i64], tp: &[i64]| {
+            for (&s, &t) in e.sources().iter().zip(e.targets()) {
+                if graph_of(sp, s) != graph_of(tp, t) {
+                    return Err(invalid(
+                        "batch",
+                        name,
+                        format!("edge {s} -> {t} joins two graphs"),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        let (a, l, p, t) = (
+            &self.actor_ptr[..],
+            &self.lane_ptr[..],
+            &self.path_ptr[..],
+            &self.traj_ptr[..],
+        );
+        for e in self
+            .lanes
+            .pre
+            .iter()
+            .chain(&self.lanes.suc)
+            .chain([&self.lanes.left, &self.lanes.right])
+        {
+            check("lane edges", e, l, l)?;
+        }
+        for e in self.paths.pre.iter().chain(&self.paths.suc) {
+            check("path edges", e, p, p)?;
+        }
+        let ptr_of = |n: NodeType| match n {
+            NodeType::Actor => a,
+            NodeType::Lane => l,
+            NodeType::Path => p,
+            NodeType::Traj => t,
+        };
+        for (name, e, src, dst) in self.fusion.named() {
+            check(&format!("edge_{name}"), e, ptr_of(src), ptr_of(dst))?;
+        }
+        Ok(())
+    }
+}
+
+fn invalid(scene: &str, array: &str, detail: String) -> Error {
+    Error::InvalidGraph {
+        scene: scene.to_string(),
+        array: array.to_string(),
+        detail,
+    }
+}
+
+/// Shapes, bounds and finiteness shared by a graph and a batch.
+fn validate_parts(
+    scene: &str,
+    actors: &Actors,
+    lanes: &Lanes,
+    paths: &Paths,
+    trajs: &Trajs,
+    fusion: &Fusion,
+) -> Result<()> {
+    let fail = |array: &str, detail: String| Err(invalid(scene, array, detail));
+    let (na, nl, np, nt) = (
+        actors.pos.len(),
+        lanes.ctr.len(),
+        paths.pos.len(),
+        trajs.pos.len(),
+    );
+    let lengths: [(&str, usize, usize); 16] = [
+        ("actor_ids", actors.ids.len(), na),
+        (
+            "actor_seq",
+            actors.seq.len(),
+            na * SEQ_CHANNELS * TOTAL_STEPS,
+        ),
+        ("actor_is_aoi", actors.is_aoi.len(), na),
+        ("actor_kind", actors.kind.len(), na),
+        ("gt_future", actors.gt_future.len(), na * FUTURE_STEPS),
+        ("gt_valid", actors.gt_valid.len(), na * FUTURE_STEPS),
+        ("lane_vec", lanes.vec.len(), nl),
+        ("lane_turn", lanes.turn.len(), nl),
+        ("lane_control", lanes.control.len(), nl),
+        ("lane_intersect", lanes.intersect.len(), nl),
+        ("path_vec", paths.vec.len(), np),
+        ("path_owner", paths.owner.len(), np),
+        ("traj_t", trajs.t.len(), nt),
+        ("traj_owner", trajs.owner.len(), nt),
+        ("lane_pre*", lanes.pre.len(), lanes.suc.len()),
+        ("path_pre*", paths.pre.len(), paths.suc.len()),
+    ];
+    for (name, got, want) in lengths {
+        if got != want {
+            return fail(name, format!("length {got}, expected {want}"));
+        }
+    }
+    let finite2 = |v: &[[f32; 2]]| v.as_flattened().iter().all(|x| x.is_finite());
+    for (name, v) in [
+        ("actor_pos", &actors.pos),
+        ("gt_future", &actors.gt_future),
+        ("lane_ctr", &lanes.ctr),
+        ("lane_vec", &lanes.vec),
+        ("path_pos", &paths.pos),
+        ("path_vec", &paths.vec),
+        ("traj_pos", &trajs.pos),
+    ] {
+        if !finite2(v) {
+            return fail(name, "holds a non-finite value".into());
+        }
+    }
+    if !actors.seq.iter().all(|x| x.is_finite()) {
+        return fail("actor_seq", "holds a non-finite value".into());
+    }
+    if let Some(k) = actors.kind.iter().find(|&&k| k > 2) {
+        return fail("actor_kind", format!("value {k} is not 0, 1 or 2"));
+    }
+    for (name, owners) in [("path_owner", &paths.owner), ("traj_owner", &trajs.owner)] {
+        if let Some(o) = owners.iter().find(|&&o| o < 0 || o as usize >= na) {
+            return fail(name, format!("owner {o} is not one of {na} actors"));
+        }
+    }
+    let mut edge_sets: Vec<(String, &Edges, usize, usize, usize)> = Vec::new();
+    for (k, e) in lanes.pre.iter().enumerate() {
+        edge_sets.push((format!("lane_pre{k}"), e, nl, nl, 0));
+    }
+    for (k, e) in lanes.suc.iter().enumerate() {
+        edge_sets.push((format!("lane_suc{k}"), e, nl, nl, 0));
+    }
+    edge_sets.push(("lane_left".into(), &lanes.left, nl, nl, 0));
+    edge_sets.push(("lane_right".into(), &lanes.right, nl, nl, 0));
+    for (k, e) in paths.pre.iter().enumerate() {
+        edge_sets.push((format!("path_pre{k}"), e, np, np, 0));
+    }
+    for (k, e) in paths.suc.iter().enumerate() {
+        edge_sets.push((format!("path_suc{k}"), e, np, np, 0));
+    }
+    let counts = NodeCounts {
+        actor: na,
+        lane: nl,
+        path: np,
+        traj: nt,
+    };
+    for (name, e, src, dst) in fusion.named() {
+        edge_sets.push((
+            format!("edge_{name}"),
+            e,
+            counts.get(src),
+            counts.get(dst),
+            Fusion::attr_dim(src),
+        ));
+    }
+    for (name, e, ns, nt_, dim) in edge_sets {
+        if e.index.len() % 2 != 0 || e.attr_dim != dim || e.attr.len() != e.len() * dim {
+            return fail(
+                &name,
+                format!(
+                    "shape: index {} values, attr {} x {}",
+                    e.index.len(),
+                    e.attr.len(),
+                    e.attr_dim
+                ),
+            );
+        }
+        if let Some(s) = e.sources().iter().find(|&&s| s < 0 || s as usize >= ns) {
+            return fail(&name, format!("source {s} out of bounds ({ns} nodes)"));
+        }
+        if let Some(t) = e.targets().iter().find(|&&t| t < 0 || t as usize >= nt_) {
+            return fail(&name, format!("target {t} out of bounds ({nt_} nodes)"));
+        }
+        if !e.attr.iter().all(|x| x.is_finite()) {
+            return fail(&name, "holds a non-finite feature".into());
+        }
+    }
+    Ok(())
+}
