@@ -9,10 +9,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::argoverse1::csv::read_scene;
+use crate::argoverse1::map_dir::MapDir;
 use crate::coop::sample::CoopConfig;
 use crate::error::{Error, Result};
 use crate::graph::{build_scene_graph, SceneGraph};
-use crate::map::MapDir;
 use crate::seeding::sample_rng;
 
 /// How samples draw their cooperative information.

@@ -3,7 +3,8 @@
 //! The preprocessing of cooptraj, in the order the data flows:
 //!
 //! 1. **read**: [`argoverse1::csv`] (forecasting CSV → [`Scene`]) and [`argoverse1::map_xml`]
-//!    (vector map XML → [`LaneMap`]); [`MapDir`] finds a city's map by the official file name;
+//!    (vector map XML → [`LaneMap`]); [`MapDir`] ([`argoverse1::map_dir`]) finds a city's map by
+//!    the official file name; [`map`] is the lane model and never reads a file;
 //! 2. **normalise**: [`frame`] (AOI frame, kept actors, unbroken histories) and the lane crop
 //!    [`LaneMap::crop`];
 //! 3. **sample cooperative info**: [`coop`] (theta/beta draws seeded by
@@ -29,9 +30,10 @@ pub mod scene;
 pub mod seeding;
 pub mod synth;
 
+pub use argoverse1::map_dir::MapDir;
 pub use dataset::{Dataset, Sampling};
 pub use error::{Error, Result};
 pub use frame::{normalize, Frame, KeptActors, Normalized};
 pub use graph::{Batch, SceneGraph};
-pub use map::{LaneMap, MapDir, TurnDirection};
+pub use map::{LaneMap, TurnDirection};
 pub use scene::{City, ObjectType, Scene, TrackId};

@@ -12,8 +12,9 @@ use std::path::Path;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 
+use super::map_dir::parse_map_file_name;
 use crate::error::{Error, Result};
-use crate::map::{parse_map_file_name, LaneMap, LaneRecord, TurnDirection};
+use crate::map::{LaneMap, LaneRecord, TurnDirection};
 use crate::scene::City;
 
 /// Reads a map file. The city comes from the file name

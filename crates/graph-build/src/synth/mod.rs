@@ -18,10 +18,11 @@ use std::path::{Path, PathBuf};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::argoverse1::map_dir::{map_file_name, parse_map_file_name};
 use crate::argoverse1::{csv, map_xml};
 use crate::atomic_write::write_atomic;
 use crate::error::{Error, Result};
-use crate::map::{map_file_name, parse_map_file_name, TurnDirection};
+use crate::map::TurnDirection;
 use crate::scene::{City, ObjectType, Scene, TrackId, NOW_STEP, TOTAL_STEPS};
 use road_network::RoadNetwork;
 use traffic::{Place, Vehicle};
