@@ -47,8 +47,13 @@ impl LaneGraph {
 
     /// The cropped index (into `lanes`) of a map lane, if it is cropped.
     pub fn cropped_index(&self, map_lane: u32) -> Option<usize> {
-        self.lanes.binary_search(&map_lane).ok()
+        cropped_index(&self.lanes, map_lane)
     }
+}
+
+/// The index of `map_lane` in the ascending cropped `lanes`, if it is cropped.
+pub fn cropped_index(lanes: &[u32], map_lane: u32) -> Option<usize> {
+    lanes.binary_search(&map_lane).ok()
 }
 
 /// Builds the lane nodes, dilated pre/suc edges and left/right edges for the cropped `lanes`
@@ -101,20 +106,20 @@ pub fn build_lane_graph(map: &LaneMap, frame: &Frame, lanes: &[u32]) -> LaneGrap
             suc.push((u, u + 1));
         }
         for j in map.predecessors_of(lane as usize) {
-            if let Some(j) = g.cropped_index(*j) {
+            if let Some(j) = cropped_index(lanes, *j) {
                 pre.push((first, first_node[j + 1] - 1));
             }
         }
         for j in map.successors_of(lane as usize) {
-            if let Some(j) = g.cropped_index(*j) {
+            if let Some(j) = cropped_index(lanes, *j) {
                 suc.push((last, first_node[j]));
             }
         }
     }
     g.pre = dilations(Csr::from_pairs(n, pre), LANE_DILATIONS);
     g.suc = dilations(Csr::from_pairs(n, suc), LANE_DILATIONS);
+    g.left = side_edges(map, lanes, &first_node, &g.ctr, &g.vec, Side::Left);
+    g.right = side_edges(map, lanes, &first_node, &g.ctr, &g.vec, Side::Right);
     g.first_node = first_node;
-    g.left = side_edges(map, &g, Side::Left);
-    g.right = side_edges(map, &g, Side::Right);
     g
 }

@@ -10,7 +10,7 @@
 //! centres, headings `atan2` of the f32 segment vectors, and the constants are f32.
 
 use super::dilate::Csr;
-use super::lanes::LaneGraph;
+use super::lanes::cropped_index;
 use crate::map::{LaneMap, NO_LANE};
 
 /// Left/right search distance, metres (strict `<`; the paper's "6 m for L2L").
@@ -27,13 +27,21 @@ pub enum Side {
     Right,
 }
 
-/// The left or right edges of a lane graph's nodes, as a CSR with at most one column per row.
+/// The left or right edges of lane nodes, as a CSR with at most one column per row.
 ///
-/// Precondition: `g` was built from `map` ([`super::lanes::build_lane_graph`]), so `g.lanes` is
-/// ascending and `g.first_node` delimits each cropped lane's nodes.
-pub fn side_edges(map: &LaneMap, g: &LaneGraph, side: Side) -> Csr {
-    let (lanes, first_node, ctr, vec) = (&g.lanes, &g.first_node, &g.ctr, &g.vec);
-    let cropped = |lane: u32| g.cropped_index(lane).map(|i| i as u32);
+/// `lanes` are the cropped map lanes, ascending; the nodes of `lanes[i]` are
+/// `first_node[i]..first_node[i + 1]`, with segment midpoints `ctr` and vectors `vec` (the
+/// fields of [`super::lanes::LaneGraph`]).
+pub fn side_edges(
+    map: &LaneMap,
+    lanes: &[u32],
+    first_node: &[u32],
+    ctr: &[[f32; 2]],
+    vec: &[[f32; 2]],
+    side: Side,
+) -> Csr {
+    debug_assert_eq!(first_node.len(), lanes.len() + 1);
+    let cropped = |lane: u32| cropped_index(lanes, lane).map(|i| i as u32);
     let n = ctr.len();
     let mut pairs = Vec::new();
     let mut region: Vec<u32> = Vec::new();
