@@ -10,8 +10,9 @@
 //! 3. **sample cooperative info**: [`coop`] (theta/beta draws seeded by
 //!    [`seeding::sample_rng`], beta re-timing, 2 m path resampling);
 //! 4. **build graphs**: [`graph`] (lane, actor, path and trajectory graphs, fusion edges) into a
-//!    [`SceneGraph`]; [`dataset`] builds them from files, [`batch`] many at once into a [`Batch`];
-//!    [`npz`] writes them as NumPy archives;
+//!    [`SceneGraph`] (checked by [`SceneGraph::validate`]); [`dataset`] builds them from files,
+//!    [`batch`] many at once and collates them ([`Batch::collate`]) into a [`Batch`]; [`npz`]
+//!    writes them as NumPy archives;
 //! 5. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
 //!
 //! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
