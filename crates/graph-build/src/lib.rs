@@ -3,14 +3,16 @@
 //! The preprocessing of cooptraj, in the order the data flows:
 //!
 //! 1. **read**: [`argoverse1::csv`] (forecasting CSV → [`Scene`]) and [`argoverse1::map_xml`]
-//!    (vector map XML → [`LaneMap`]); [`MapDir`] finds a city's map by the official file name;
+//!    (vector map XML → [`LaneMap`]); [`MapDir`] ([`argoverse1::map_dir`]) finds a city's map by
+//!    the official file name; [`map`] is the lane model and never reads a file;
 //! 2. **normalise**: [`frame`] (AOI frame, kept actors, unbroken histories) and the lane crop
 //!    [`LaneMap::crop`];
 //! 3. **sample cooperative info**: [`coop`] (theta/beta draws seeded by
 //!    [`seeding::sample_rng`], beta re-timing, 2 m path resampling);
 //! 4. **build graphs**: [`graph`] (lane, actor, path and trajectory graphs, fusion edges) into a
-//!    [`SceneGraph`]; [`dataset`] builds them from files, [`batch`] many at once into a [`Batch`];
-//!    [`npz`] writes them as NumPy archives;
+//!    [`SceneGraph`] (checked by [`SceneGraph::validate`]); [`dataset`] builds them from files,
+//!    [`batch`] many at once and collates them ([`Batch::collate`]) into a [`Batch`]; [`npz`]
+//!    writes them as NumPy archives;
 //! 5. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
 //!
 //! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
@@ -29,9 +31,10 @@ pub mod scene;
 pub mod seeding;
 pub mod synth;
 
+pub use argoverse1::map_dir::MapDir;
 pub use dataset::{Dataset, Sampling};
 pub use error::{Error, Result};
 pub use frame::{normalize, Frame, KeptActors, Normalized};
 pub use graph::{Batch, SceneGraph};
-pub use map::{LaneMap, MapDir, TurnDirection};
+pub use map::{LaneMap, TurnDirection};
 pub use scene::{City, ObjectType, Scene, TrackId};
