@@ -154,7 +154,7 @@ fn bench(c: &mut Criterion) {
     }
     let graphs = build_graphs(&ds, &indices, &sampling, 1).unwrap();
     g.bench_function("collate64", |b| {
-        b.iter(|| black_box(Batch::collate(&graphs)))
+        b.iter(|| black_box(Batch::collate(&graphs).unwrap()))
     });
     g.finish();
 }

@@ -113,9 +113,7 @@ pub fn build_batch(
     threads: usize,
 ) -> Result<Batch> {
     if threads <= 1 || indices.len() <= 1 {
-        return Ok(Batch::collate(&build_graphs(
-            dataset, indices, sampling, 1,
-        )?));
+        return Batch::collate(&build_graphs(dataset, indices, sampling, 1)?);
     }
     in_pool(threads, || {
         let graphs: Vec<SceneGraph> = in_order(
@@ -126,7 +124,7 @@ pub fn build_batch(
         )?;
         let batch = Batch::collate_in_pool(&graphs);
         graphs.into_par_iter().for_each(drop);
-        Ok(batch)
+        batch
     })?
 }
 

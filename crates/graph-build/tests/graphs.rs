@@ -429,7 +429,7 @@ fn batch_offsets_match_the_separate_graphs() {
     let ds = fixture_dataset();
     let indices: Vec<usize> = (0..ds.len()).chain([1, 0]).collect();
     let graphs = build_graphs(&ds, &indices, &train(), 1).unwrap();
-    let b = Batch::collate(&graphs);
+    let b = Batch::collate(&graphs).unwrap();
     b.validate().unwrap();
     assert_eq!(b.len(), indices.len());
     for (i, g) in graphs.iter().enumerate() {
@@ -574,7 +574,7 @@ fn a_scene_with_no_lane_in_its_crop_still_builds() {
     assert!(!g.actors.pos.is_empty());
     // Batching an empty-lane graph with a normal one keeps the offsets right.
     let normal = fixture_dataset().get(0, &train()).unwrap();
-    let b = Batch::collate(&[g, normal.clone()]);
+    let b = Batch::collate(&[g, normal.clone()]).unwrap();
     b.validate().unwrap();
     assert_eq!(b.lane_ptr, [0, 0, normal.lanes.ctr.len() as i64]);
 }

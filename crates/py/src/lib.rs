@@ -63,7 +63,9 @@ fn class_of(e: &Error) -> &'static str {
         | Error::MixedCity { .. }
         | Error::StepCount { .. }
         | Error::Agent { .. }
-        | Error::AgentNotObservedNow { .. } => "SceneError",
+        | Error::AgentNotObservedNow { .. }
+        | Error::CoordinateRange { .. }
+        | Error::InvalidScene { .. } => "SceneError",
         Error::MapXml { .. }
         | Error::DanglingNodeRef { .. }
         | Error::ShortLane { .. }
@@ -281,7 +283,7 @@ fn collate(py: Python<'_>, samples: Vec<Bound<'_, PyAny>>) -> PyResult<Py<PyDict
             .iter()
             .map(|s| graph_from_dict(py, s))
             .collect::<PyResult<Vec<_>>>()?;
-        let batch = py.detach(|| Batch::collate(&graphs));
+        let batch = to_py(py, py.detach(|| Batch::collate(&graphs)))?;
         arrays_to_dict(py, batch.into_arrays())
     })
 }

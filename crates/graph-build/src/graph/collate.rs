@@ -3,22 +3,66 @@
 
 use super::edges::Edges;
 use super::fusion_kinds::{Fusion, NodeCounts, NodeType};
+use super::lanes::LANE_DILATIONS;
+use super::paths::PATH_DILATIONS;
 use super::scene_graph::{Actors, Batch, Lanes, Paths, SceneGraph, Trajs};
+use crate::error::{Error, Result};
 
 impl Batch {
     /// Concatenates graphs: node arrays are appended and every edge index and owner index is
     /// shifted by the node counts of the graphs before it. Runs on the calling thread.
-    pub fn collate(graphs: &[SceneGraph]) -> Batch {
-        collate(graphs, false)
+    ///
+    /// An empty slice gives a valid empty batch: every array present, with zero rows (6 lane and
+    /// 4 path dilation levels, fusion features of width 3 or 4), `*_ptr = [0]`.
+    ///
+    /// Errors: a graph whose number of lane or path dilation levels differs from the first
+    /// graph's ([`Error::InvalidGraph`] naming that graph and the arrays).
+    pub fn collate(graphs: &[SceneGraph]) -> Result<Batch> {
+        check_levels(graphs)?;
+        Ok(collate(graphs, false))
     }
 
     /// [`Batch::collate`] with its five pieces (lane pre, lane suc, lane nodes, fusion edges, the
     /// rest) run as tasks of the current rayon pool. Call it only inside `ThreadPool::install`:
     /// outside, rayon would start its global pool, which does not survive a fork (rayon#708).
     /// [`crate::batch::build_batch`] does; crate-private for that reason.
-    pub(crate) fn collate_in_pool(graphs: &[SceneGraph]) -> Batch {
-        collate(graphs, true)
+    pub(crate) fn collate_in_pool(graphs: &[SceneGraph]) -> Result<Batch> {
+        check_levels(graphs)?;
+        Ok(collate(graphs, true))
     }
+}
+
+/// Dilation levels per edge family: those of the first graph (the builder's 6 and 4 when there
+/// is none); every graph must have the same.
+fn check_levels(graphs: &[SceneGraph]) -> Result<()> {
+    let levels = |g: &SceneGraph| {
+        [
+            g.lanes.pre.len(),
+            g.lanes.suc.len(),
+            g.paths.pre.len(),
+            g.paths.suc.len(),
+        ]
+    };
+    let Some(first) = graphs.first() else {
+        return Ok(());
+    };
+    let want = levels(first);
+    for g in &graphs[1..] {
+        let got = levels(g);
+        if let Some(k) = (0..4).find(|&k| got[k] != want[k]) {
+            let family = ["lane_pre*", "lane_suc*", "path_pre*", "path_suc*"][k];
+            return Err(Error::InvalidGraph {
+                scene: g.name.clone(),
+                array: family.into(),
+                detail: format!(
+                    "{} dilation levels, but the batch's first graph ({}) has {}; graphs of one \
+                     batch must have the same levels",
+                    got[k], first.name, want[k]
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
@@ -35,17 +79,21 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
     let ptr = &ptr;
     use NodeType::{Actor, Lane, Path};
     // One edge set of every graph, shifted by the source and target node type's offsets.
-    let cat = move |f: &dyn Fn(&SceneGraph) -> &Edges, src: NodeType, dst: NodeType| {
+    let cat = move |f: &dyn Fn(&SceneGraph) -> &Edges, src: NodeType, dst: NodeType, dim| {
         Edges::concat(
             graphs
                 .iter()
                 .zip(ptr.iter())
                 .map(|(g, o)| (f(g), o.get(src) as i64, o.get(dst) as i64)),
+            dim,
         )
     };
-    let levels = move |f: &dyn Fn(&SceneGraph) -> &[Edges], o: NodeType| {
-        let n = graphs.first().map_or(0, |g| f(g).len());
-        (0..n).map(|k| cat(&|g| &f(g)[k], o, o)).collect::<Vec<_>>()
+    // Edge families with dilation levels; an empty batch gets the builder's level counts.
+    let levels = move |f: &dyn Fn(&SceneGraph) -> &[Edges], o: NodeType, default: usize| {
+        let n = graphs.first().map_or(default, |g| f(g).len());
+        (0..n)
+            .map(|k| cat(&|g| &f(g)[k], o, o, 0))
+            .collect::<Vec<_>>()
     };
     let shifted = move |f: &dyn Fn(&SceneGraph) -> &[i64], o: NodeType| {
         let mut out = Vec::new();
@@ -59,8 +107,8 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
             graphs.iter().flat_map(|g| g.$($field).+.iter().cloned()).collect()
         };
     }
-    let pre = move || levels(&|g| &g.lanes.pre, Lane);
-    let suc = move || levels(&|g| &g.lanes.suc, Lane);
+    let pre = move || levels(&|g| &g.lanes.pre, Lane, LANE_DILATIONS);
+    let suc = move || levels(&|g| &g.lanes.suc, Lane, LANE_DILATIONS);
     let lane_nodes = move || Lanes {
         ctr: gather!(lanes.ctr),
         vec: gather!(lanes.vec),
@@ -69,13 +117,13 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
         intersect: gather!(lanes.intersect),
         pre: Vec::new(),
         suc: Vec::new(),
-        left: cat(&|g| &g.lanes.left, Lane, Lane),
-        right: cat(&|g| &g.lanes.right, Lane, Lane),
+        left: cat(&|g| &g.lanes.left, Lane, Lane, 0),
+        right: cat(&|g| &g.lanes.right, Lane, Lane, 0),
     };
     let fusion = move || {
         Fusion::from_sets(std::array::from_fn(|k| {
             let (_, src, dst) = Fusion::KINDS[k];
-            cat(&|g| g.fusion.sets()[k], src, dst)
+            cat(&|g| g.fusion.sets()[k], src, dst, Fusion::attr_dim(src))
         }))
     };
     let rest = move || Batch {
@@ -97,8 +145,8 @@ fn collate(graphs: &[SceneGraph], parallel: bool) -> Batch {
             pos: gather!(paths.pos),
             vec: gather!(paths.vec),
             owner: shifted(&|g| &g.paths.owner, Actor),
-            pre: levels(&|g| &g.paths.pre, Path),
-            suc: levels(&|g| &g.paths.suc, Path),
+            pre: levels(&|g| &g.paths.pre, Path, PATH_DILATIONS),
+            suc: levels(&|g| &g.paths.suc, Path, PATH_DILATIONS),
         },
         trajs: Trajs {
             pos: gather!(trajs.pos),

@@ -72,9 +72,13 @@ impl Edges {
     }
 
     /// Concatenates edge sets, adding `(source offset, target offset)` to each part's indices.
-    pub fn concat<'a>(parts: impl Iterator<Item = (&'a Edges, i64, i64)> + Clone) -> Edges {
+    /// Precondition: every part has `attr_dim` features per edge (no parts: an empty set).
+    pub fn concat<'a>(
+        parts: impl Iterator<Item = (&'a Edges, i64, i64)> + Clone,
+        attr_dim: usize,
+    ) -> Edges {
+        debug_assert!(parts.clone().all(|(e, _, _)| e.attr_dim == attr_dim));
         let total: usize = parts.clone().map(|(e, _, _)| e.len()).sum();
-        let attr_dim = parts.clone().next().map_or(0, |(e, _, _)| e.attr_dim);
         let mut out = Edges {
             index: Vec::with_capacity(2 * total),
             attr: Vec::with_capacity(total * attr_dim),

@@ -52,6 +52,20 @@ impl Batch {
             &self.fusion,
         )?;
         let b = self.len();
+        if self.cities.len() != b || self.origin.len() != b || self.rotation.len() != b {
+            return Err(invalid(
+                "batch",
+                "cities/origin/rotation",
+                format!("not one per graph for {b} graphs"),
+            ));
+        }
+        let frames = self.origin.as_flattened().iter();
+        if !frames
+            .chain(self.rotation.as_flattened().as_flattened())
+            .all(|v| v.is_finite())
+        {
+            return Err(invalid("batch", "origin", "frame is not finite".into()));
+        }
         for (name, ptr, n) in [
             ("actor_ptr", &self.actor_ptr, self.actors.pos.len()),
             ("lane_ptr", &self.lane_ptr, self.lanes.ctr.len()),
@@ -174,13 +188,21 @@ fn validate_parts(
         ("path_pos", &paths.pos),
         ("path_vec", &paths.vec),
         ("traj_pos", &trajs.pos),
+        ("lane_turn", &lanes.turn),
     ] {
         if !finite2(v) {
             return fail(name, "holds a non-finite value".into());
         }
     }
-    if !actors.seq.iter().all(|x| x.is_finite()) {
-        return fail("actor_seq", "holds a non-finite value".into());
+    for (name, v) in [
+        ("actor_seq", &actors.seq),
+        ("lane_control", &lanes.control),
+        ("lane_intersect", &lanes.intersect),
+        ("traj_t", &trajs.t),
+    ] {
+        if !v.iter().all(|x| x.is_finite()) {
+            return fail(name, "holds a non-finite value".into());
+        }
     }
     if let Some(k) = actors.kind.iter().find(|&&k| k > 2) {
         return fail("actor_kind", format!("value {k} is not 0, 1 or 2"));
