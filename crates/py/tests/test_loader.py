@@ -233,7 +233,8 @@ def test_synthetic_twin(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
     monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path))
     ds = cooptraj.SyntheticDataset(scenes=4, generator_seed=11, mode="train")
     assert len(ds) == 4
-    again = cooptraj.SyntheticDataset(tmp_path / "cooptraj-synth-11-4", mode="train")
+    assert ds.root.parent == tmp_path
+    again = cooptraj.SyntheticDataset(ds.root, mode="train")
     for i in range(4):
         assert_same(ds[i], again[i])
     b = ds.batch(range(4))

@@ -6,7 +6,12 @@ arguments (so datasets pickle into DataLoader workers) and converts arrays.
 
 from __future__ import annotations
 
+import json
 import os
+import re
+import shutil
+import socket
+import stat
 import tempfile
 from pathlib import Path
 from typing import (
@@ -25,6 +30,7 @@ from typing import (
 import numpy as np
 
 from . import _native
+from .errors import DataIOError
 
 if TYPE_CHECKING:  # pragma: no cover
     import torch
@@ -36,6 +42,7 @@ __all__ = [
     "SyntheticDataset",
     "collate",
     "collate_torch",
+    "synth_cache_folder",
     "to_torch",
     "to_hetero_data",
 ]
@@ -67,10 +74,19 @@ class ArgoverseDataset:
     ``map_dir`` the folder of ``pruned_argoverse_<CITY>_<ID>_vector_map.xml`` files.
 
     ``mode="train"`` applies the paper's training scheme: every value left ``None`` is drawn per
-    sample (theta ~ U[0, 1], beta ~ U[0, 2] per cooperative actor). ``mode="eval"`` never draws
-    the AOI through ``theta_gt``, gives it a path when ``theta_aoi`` is set, and uses theta 0,
-    beta 1 where ``None``. The draws of scene ``i`` come from ``hash(seed, epoch, scene key)``
-    only, so they do not depend on worker count or order; ``set_epoch`` changes them.
+    sample (theta_gt, theta_type ~ U[0, 1], beta ~ U[0, 2) per cooperative actor). ``mode="eval"``
+    never draws the AOI through ``theta_gt``, gives it a path when ``theta_aoi`` is set, and uses
+    theta 0, beta 1 where ``None``. The draws of scene ``i`` come from
+    ``hash(seed, epoch, scene key)`` only, so they do not depend on worker count or order;
+    ``set_epoch`` changes them.
+
+    Bounds: ``theta_gt`` and ``theta_type`` lie in [0, 1] and ``beta`` (the re-timing factor of
+    the transmitted paths and trajectories) in [0, 4]; a value outside raises
+    :class:`~cooptraj.errors.ArgumentError` naming the argument. A transmitted path keeps at most
+    its first 256 points (512 m at the 2 m spacing). Input coordinates, the scene CSVs' ``X``/``Y``
+    and the map nodes' ``x``/``y``, must have an absolute value of at most 1e7 m; a larger one is
+    an error (:class:`~cooptraj.errors.SceneError` or :class:`~cooptraj.errors.MapError`) naming
+    the file and line.
 
     ``ds[i]`` returns a dict of NumPy arrays named as in ``docs/graph-format.md`` (the numeric
     arrays are moved from Rust, not copied). ``ds.batch(indices)`` builds and collates in Rust on
@@ -268,14 +284,152 @@ class BatchLoader:
                     worker.join(0.01)
 
 
+# The generator's output format: bump it whenever `cooptraj synth` writes other files for the same
+# (scenes, seed), so that cache folders of the old generator are not reused. The package version
+# is part of the cache key as well, so a new release never reads an older release's folder.
+SYNTH_FORMAT_VERSION = 1
+_SYNTH_MARKER = "cooptraj-synth.json"  # written last, inside the temporary folder
+_SYNTH_PREFIX = "cooptraj-synth-"
+_TMP_INFIX = ".tmp-"
+
+
+def _synth_key(scenes: int, generator_seed: int) -> Dict[str, Any]:
+    return {
+        "format": SYNTH_FORMAT_VERSION,
+        "cooptraj": _native.__version__,
+        "scenes": scenes,
+        "seed": generator_seed,
+    }
+
+
+def _default_cache() -> Path:
+    """``$COOPTRAJ_CACHE``, else a folder of this user's own in the temp folder (created with
+    mode 0700; refused when it is a link or belongs to someone else)."""
+    if os.environ.get("COOPTRAJ_CACHE"):
+        return Path(os.environ["COOPTRAJ_CACHE"])
+    getuid = getattr(os, "getuid", None)
+    if getuid is None:  # not POSIX: the temp folder is per user already
+        import getpass
+
+        return Path(tempfile.gettempdir()) / f"cooptraj-cache-{getpass.getuser()}"
+    uid = getuid()
+    folder = Path(tempfile.gettempdir()) / f"cooptraj-cache-{uid}"
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+    except OSError as e:
+        raise DataIOError(f"{folder}: cannot create the synthetic data cache: {e}") from e
+    st = os.lstat(folder)
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != uid:
+        raise DataIOError(
+            f"{folder}: the synthetic data cache is not a folder owned by this user (uid {uid}); "
+            "remove it or set COOPTRAJ_CACHE"
+        )
+    return folder
+
+
+def synth_cache_folder(scenes: int, generator_seed: int, cache: Optional[PathLike] = None) -> Path:
+    """The folder :class:`SyntheticDataset` generates ``scenes`` scenes of ``generator_seed``
+    into: ``cooptraj-synth-v<format>-<cooptraj version>-scenes<N>-seed<S>`` under ``cache``
+    (default ``$COOPTRAJ_CACHE``, else a per-user folder in the temp folder)."""
+    k = _synth_key(int(scenes), int(generator_seed))
+    root = Path(cache) if cache is not None else _default_cache()
+    return root / (
+        f"{_SYNTH_PREFIX}v{k['format']}-{k['cooptraj']}-scenes{k['scenes']}-seed{k['seed']}"
+    )
+
+
+def _is_complete(folder: Path, key: Mapping[str, Any]) -> bool:
+    try:
+        return json.loads((folder / _SYNTH_MARKER).read_text()) == key
+    except (OSError, ValueError):
+        return False
+
+
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9.]", "_", socket.gethostname()) or "host"
+
+
+def _remove_dead_temps(cache: Path) -> None:
+    """Removes the temporary folders that generators on this host left behind when they died
+    (killed before they could clean up). A live generator's folder is left alone."""
+    if os.name != "posix":  # os.kill(pid, 0) would not be a probe there
+        return
+    pattern = re.compile(
+        rf"^\.{re.escape(_SYNTH_PREFIX)}.*{re.escape(_TMP_INFIX)}"
+        rf"{re.escape(_host())}-(\d+)-[^-]+$"
+    )
+    try:
+        entries = list(os.scandir(cache))
+    except OSError:
+        return
+    for entry in entries:
+        m = pattern.match(entry.name)
+        if not m:
+            continue
+        try:
+            os.kill(int(m.group(1)), 0)
+        except ProcessLookupError:
+            shutil.rmtree(entry.path, ignore_errors=True)
+        except OSError:  # alive, someone else's
+            pass
+
+
+def _generate_cached(scenes: int, generator_seed: int) -> Path:
+    """Generates into a temporary folder next to the target and renames it into place when
+    complete, so that no reader ever sees a partial data set. When another process wins the
+    race, its folder is used and this one's is discarded."""
+    final = synth_cache_folder(scenes, generator_seed)
+    key = _synth_key(scenes, generator_seed)
+    if _is_complete(final, key):
+        return final
+    cache = final.parent
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DataIOError(f"{cache}: cannot create the synthetic data cache: {e}") from e
+    _remove_dead_temps(cache)
+    if _is_complete(final, key):  # another process finished meanwhile
+        return final
+    if final.exists():  # not made by this code (only a complete folder is renamed into place)
+        raise DataIOError(
+            f"{final}: exists but is not a complete synthetic data set ({_SYNTH_MARKER} "
+            "missing or different); remove it"
+        )
+    tmp = Path(
+        tempfile.mkdtemp(prefix=f".{final.name}{_TMP_INFIX}{_host()}-{os.getpid()}-", dir=cache)
+    )
+    try:
+        written = _native.synth(os.fspath(tmp), scenes, generator_seed)
+        if written != scenes:
+            raise DataIOError(f"{tmp}: the generator wrote {written} of {scenes} scenes")
+        (tmp / _SYNTH_MARKER).write_text(json.dumps(key))
+        # mkdtemp made it 0700: give it the mode of the folders the generator made (umask's)
+        os.chmod(tmp, stat.S_IMODE(os.stat(tmp / "forecasting").st_mode))
+        try:
+            os.rename(tmp, final)
+        except OSError:
+            if not _is_complete(final, key):
+                raise
+            # lost the race: the winner's folder is complete, ours goes
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return final
+
+
 class SyntheticDataset(ArgoverseDataset):
     """The synthetic twin: scenes from the generator (``cooptraj synth``).
 
     With ``root`` holding a generated data set (``root/forecasting/*.csv`` and
     ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes with
-    ``generator_seed`` into a cache folder (``$COOPTRAJ_CACHE`` or the temp folder) on first use;
-    the same seed always gives the same files. Keyword arguments are those of
-    :class:`ArgoverseDataset`.
+    ``generator_seed`` on first use into a cache folder keyed by those two, the generator format
+    and the cooptraj version (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a
+    per-user folder in the temp folder. Generation writes a temporary folder and renames it into
+    place when complete, so an interrupted run is never taken for a data set and concurrent
+    processes agree on one folder. The same seed always gives the same files.
+
+    Keyword arguments are those of :class:`ArgoverseDataset`, with the same bounds (``beta`` in
+    [0, 4], thetas in [0, 1]). Generated coordinates (a few km) lie well inside the accepted
+    +-1e7 m.
     """
 
     def __init__(
@@ -287,12 +441,14 @@ class SyntheticDataset(ArgoverseDataset):
         **kwargs: Any,
     ) -> None:
         if root is None:
-            cache = Path(os.environ.get("COOPTRAJ_CACHE", tempfile.gettempdir()))
-            root = cache / f"cooptraj-synth-{generator_seed}-{scenes}"
-            if not (root / "forecasting").is_dir():
-                _native.synth(os.fspath(root), int(scenes), int(generator_seed))
+            root = _generate_cached(int(scenes), int(generator_seed))
         root = Path(root)
         super().__init__(root / "forecasting", root / "map_files", **kwargs)
+
+    @property
+    def root(self) -> Path:
+        """The data set folder (holding ``forecasting/`` and ``map_files/``)."""
+        return Path(self._args["root"]).parent
 
 
 def collate(samples: Sequence[Mapping[str, Any]]) -> Sample:
