@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # README command 2: the whole test suite (formatting, lints, every Rust and Python test). CI runs
-# this on a clean clone. Needs the Rust toolchain (rust-toolchain.toml) and Python >= 3.9 with
-# venv; the Python dependencies go into .venv (crates/py/requirements-dev.txt).
+# this on a clean clone. Needs the Rust toolchain (rust-toolchain.toml) and Python >= 3.11 with
+# venv (tested on 3.11); the Python dependencies go into .venv (crates/py/requirements-dev.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
 PY=${PYTHON:-python3}
-command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.9" >&2; exit 1; }
+command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.11" >&2; exit 1; }
+"$PY" -c 'import sys; sys.exit(sys.version_info < (3, 11))' || {
+    echo "$PY is Python $("$PY" -c 'import platform; print(platform.python_version())'): cooptraj needs >= 3.11 (tested on 3.11); set PYTHON" >&2
+    exit 1
+}
 
 echo "== Rust: fmt, clippy, tests =="
 cargo fmt --all -- --check
