@@ -121,6 +121,16 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    // SceneGraph::validate, which build_scene_graph runs on every graph (kept on in release
+    // because this is well under 3 % of csv_to_graph).
+    let graphs: Vec<_> = texts.iter().map(|(path, text)| build(path, text)).collect();
+    g.bench_function(format!("stage_validate_all_{n}_scenes"), |b| {
+        b.iter(|| {
+            for graph in &graphs {
+                black_box(graph.validate().unwrap());
+            }
+        })
+    });
     g.finish();
 
     // One bench per scene, for the median and p95 (tools/bench_quantiles.py).

@@ -99,3 +99,32 @@ def test_batch_loader_raises_build_errors(tmp_path: Path) -> None:
     next(batches)
     with pytest.raises(cooptraj.SceneError, match="2.csv"):
         next(batches)
+
+
+def test_beta_and_coordinate_bounds(tmp_path: Path) -> None:
+    for beta in (4.0001, 1e9, -0.5, float("nan")):
+        with pytest.raises(cooptraj.ArgumentError, match="beta"):
+            cooptraj.ArgoverseDataset(SCENES, MAPS, theta_gt=1.0, beta=beta)[0]
+    cooptraj.ArgoverseDataset(SCENES, MAPS, theta_gt=1.0, beta=4.0)[0]
+    lines = (SCENES / "1.csv").read_text().splitlines()
+    fields = lines[3].split(",")
+    fields[3] = "1e39"
+    lines[3] = ",".join(fields)
+    (tmp_path / "1.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(cooptraj.SceneError, match=r"1\.csv:4: column X: .*outside"):
+        cooptraj.ArgoverseDataset(tmp_path, MAPS)[0]
+
+
+def test_empty_batch_and_mismatched_levels() -> None:
+    ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train")
+    empty = ds.batch([])
+    one = ds.batch([0])
+    assert sorted(empty) == sorted(one)
+    assert empty["actor_ptr"].tolist() == [0]
+    assert empty["edge_t2a_attr"].shape == (0, 4)
+    assert empty["lane_pre5"].shape == (2, 0)
+    assert sorted(cooptraj.collate([])) == sorted(one)
+    a, b = ds[0], ds[1]
+    del b["lane_pre5"], b["lane_suc5"]
+    with pytest.raises(cooptraj.GraphError, match=r"lane_pre\*"):
+        cooptraj.collate([a, b])
