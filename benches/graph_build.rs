@@ -20,8 +20,7 @@ use graph_build::graph::lanes::build_lane_graph;
 use graph_build::seeding::sample_rng;
 use graph_build::{normalize, Batch, Dataset, MapDir, Sampling};
 
-#[path = "data.rs"]
-mod data;
+mod support;
 
 fn train() -> CoopConfig {
     CoopConfig {
@@ -31,7 +30,7 @@ fn train() -> CoopConfig {
 }
 
 fn bench(c: &mut Criterion) {
-    let (scene_dir, map_dir, label) = data::argoverse_dirs();
+    let (scene_dir, map_dir, label) = support::argoverse_dirs();
     let files = graph_build::dataset::list_scenes(&scene_dir).unwrap();
     let texts: Vec<(PathBuf, String)> = files
         .iter()

@@ -7,11 +7,10 @@ use graph_build::argoverse1::csv::parse_scene;
 use graph_build::{normalize, MapDir};
 use std::hint::black_box;
 
-#[path = "data.rs"]
-mod data;
+mod support;
 
 fn bench(c: &mut Criterion) {
-    let (scene_dir, map_dir, label) = data::argoverse_dirs();
+    let (scene_dir, map_dir, label) = support::argoverse_dirs();
     let files = graph_build::dataset::list_scenes(&scene_dir).unwrap();
     let texts: Vec<(std::path::PathBuf, String)> = files
         .iter()

@@ -12,11 +12,10 @@ use graph_build::graph::fusion::{ACTOR_FUSION_RADIUS_M, LANE_FUSION_RADIUS_M};
 use graph_build::graph::spatial::{Method, PointIndex};
 use graph_build::{Dataset, Sampling};
 
-#[path = "data.rs"]
-mod data;
+mod support;
 
 fn bench(c: &mut Criterion) {
-    let (scene_dir, map_dir, label) = data::argoverse_dirs();
+    let (scene_dir, map_dir, label) = support::argoverse_dirs();
     let ds = Dataset::open(&scene_dir, &map_dir).unwrap();
     let sampling = Sampling {
         config: CoopConfig {

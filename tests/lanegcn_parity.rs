@@ -16,7 +16,8 @@
 //!   docstring).
 //!
 //! The fixture scenes run from a plain clone (their cropped maps keep every lane these scenes
-//! crop); all 69 run when `../shared/data` exists.
+//! crop); all 69 run when `../shared/data` exists (absent, the test says it skipped; under
+//! `CI=true` it fails: `common/shared_data.rs`).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -28,6 +29,9 @@ use graph_build::graph::dilate::Csr;
 use graph_build::graph::lanes::build_lane_graph;
 use graph_build::scene::NOW_STEP;
 use graph_build::{normalize, MapDir, Scene};
+
+#[path = "common/shared_data.rs"]
+mod shared_data;
 
 /// Documented alternative digests: (scene, column, digest).
 const NON_FMA_DIGESTS: [(&str, &str, &str); 1] = [("36", "feats", "68b15f182be08af9")];
@@ -164,11 +168,12 @@ fn fixture_scenes_match_lanegcn() {
 
 #[test]
 fn all_shared_scenes_match_lanegcn() {
-    let shared = root().join("../shared/data/argoverse1");
-    if !shared.is_dir() {
-        println!("skipped: ../shared/data is absent (the fixture scenes still run)");
+    let Some(shared) = shared_data::argoverse1(
+        &root(),
+        "skipping all_shared_scenes_match_lanegcn (the fixture scenes still run)",
+    ) else {
         return;
-    }
+    };
     assert_eq!(
         check(&shared.join("forecasting"), &shared.join("map_files")),
         69

@@ -6,7 +6,8 @@
 //! crop), which differs only where the AOI stands still between steps 18 and 19 (SPEC decision:
 //! the heading then comes from an earlier step).
 //!
-//! The fixture scenes (with cropped maps) always run; all 69 scenes run when `../shared` exists.
+//! The fixture scenes (with cropped maps) always run; all 69 scenes run when `../shared` exists
+//! (absent, the test says it skipped; under `CI=true` it fails: `common/shared_data.rs`).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -15,6 +16,10 @@ use std::process::Command;
 use graph_build::argoverse1::csv::read_scene;
 use graph_build::scene::NOW_STEP;
 use graph_build::{normalize, MapDir};
+
+#[path = "common/shared_data.rs"]
+mod shared_data;
+use shared_data::{ci_flag, decide, Shared};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -96,11 +101,12 @@ fn fixture_scenes_match_the_independent_reference() {
 
 #[test]
 fn all_shared_scenes_load_and_match() {
-    let shared = root().join("../shared/data/argoverse1");
-    if !shared.exists() {
-        eprintln!("skipped: {} is absent", shared.display());
+    let Some(shared) = shared_data::argoverse1(
+        &root(),
+        "skipping all_shared_scenes_load_and_match (the fixture scenes still run)",
+    ) else {
         return;
-    }
+    };
     let rows = counts(&shared.join("forecasting"), &shared.join("map_files"));
     assert_eq!(rows.len(), 69);
     check_against_reference(&rows);
@@ -127,6 +133,44 @@ fn all_shared_scenes_load_and_match() {
         ["35"],
         "only the stationary-AOI scene may differ"
     );
+}
+
+// The shared-data rule, with the CI flag as a parameter (not the real environment).
+
+#[test]
+fn shared_data_rule_ci_values() {
+    for (v, want) in [
+        (Some("true"), true),
+        (Some("TRUE"), true),
+        (Some("1"), true),
+        (Some("false"), false),
+        (Some("0"), false),
+        (Some(""), false),
+        (None, false),
+    ] {
+        assert_eq!(ci_flag(v), want, "{v:?}");
+    }
+}
+
+#[test]
+fn shared_data_rule_absent_skips_outside_ci_and_fails_in_ci() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("no-such-folder/argoverse1");
+    let Shared::Skip(reason) = decide(&dir, false, "skipping t") else {
+        panic!("absent outside CI must skip");
+    };
+    assert!(reason.contains(&*dir.to_string_lossy()) && reason.contains("skipping t"));
+    let Shared::Fail(message) = decide(&dir, true, "skipping t") else {
+        panic!("absent under CI must fail");
+    };
+    assert!(message.contains(&*dir.to_string_lossy()) && message.contains("not allowed in CI"));
+}
+
+#[test]
+fn shared_data_rule_present_is_used_whatever_ci() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for ci in [false, true] {
+        assert_eq!(decide(dir, ci, "-"), Shared::Use(dir.to_path_buf()));
+    }
 }
 
 #[test]

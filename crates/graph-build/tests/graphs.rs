@@ -23,6 +23,9 @@ use graph_build::seeding::sample_rng;
 use graph_build::{City, Dataset, Sampling};
 use proptest::prelude::*;
 
+#[path = "../../../tests/common/shared_data.rs"]
+mod shared_data;
+
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures")
 }
@@ -32,11 +35,12 @@ fn fixture_dataset() -> Dataset {
     Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap()
 }
 
-/// The shared data set, when this checkout sits next to `../shared`.
-fn shared_dataset() -> Option<Dataset> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/argoverse1");
-    dir.is_dir()
-        .then(|| Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap())
+/// The shared data set, when this checkout sits next to `../shared` (absent: printed, and a
+/// failure under `CI=true`).
+fn shared_dataset(instead: &str) -> Option<Dataset> {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = shared_data::argoverse1(&workspace, instead)?;
+    Some(Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap())
 }
 
 fn train() -> Sampling {
@@ -231,7 +235,10 @@ fn fusion_edges_match_brute_force_on_real_scenes() {
     let fixtures = fixture_dataset();
     let mut checked = 0;
     let mut edges = [0usize; 7];
-    for ds in [Some(fixtures), shared_dataset()].into_iter().flatten() {
+    let shared = shared_dataset(
+        "checking the fixture scenes only in fusion_edges_match_brute_force_on_real_scenes",
+    );
+    for ds in [Some(fixtures), shared].into_iter().flatten() {
         for i in 0..ds.len() {
             for epoch in 0..2 {
                 let g = ds.get(i, &Sampling { epoch, ..train() }).unwrap();
