@@ -11,9 +11,10 @@
 //!   LaneGCN's frame (theta from step 18 whatever the displacement), which is what parity means
 //!   for the lane-graph code.
 //! - scene 36: LaneGCN's centerline rotation goes through the BLAS dgemm kernel; with an FMA kernel
-//!   (the reference machine) one f32 value of `feats` differs from the plain `a*x + b*y` that
-//!   cooptraj evaluates. The non-FMA digest is accepted for that one array (see the tool's
-//!   docstring).
+//!   (OpenBLAS's default here) one f32 value of `feats` differs from the plain `a*x + b*y` that
+//!   cooptraj evaluates. `tests/fixtures/lanegcn_lane_graphs_nonfma.tsv` is the same tool run on
+//!   that scene with a non-FMA kernel (its first line gives the command); where it has a row, that
+//!   row is the truth (see the tool's docstring).
 //!
 //! The fixture scenes run from a plain clone (their cropped maps keep every lane these scenes
 //! crop); all 69 run when `../shared/data` exists (absent, the test says it skipped; under
@@ -33,16 +34,13 @@ use graph_build::{normalize, MapDir, Scene};
 #[path = "common/shared_data.rs"]
 mod shared_data;
 
-/// Documented alternative digests: (scene, column, digest).
-const NON_FMA_DIGESTS: [(&str, &str, &str); 1] = [("36", "feats", "68b15f182be08af9")];
-
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn reference() -> HashMap<String, HashMap<String, String>> {
-    let text =
-        std::fs::read_to_string(root().join("tests/fixtures/lanegcn_lane_graphs.tsv")).unwrap();
+/// One TSV written by `tools/lanegcn_parity.py`: scene -> column -> value.
+fn reference(fixture: &str) -> HashMap<String, HashMap<String, String>> {
+    let text = std::fs::read_to_string(root().join("tests/fixtures").join(fixture)).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split('\t').collect();
     lines
@@ -96,13 +94,15 @@ fn lanegcn_frame(scene: &Scene) -> Frame {
 
 /// Compares every scene of `scene_dir`; returns how many matched.
 fn check(scene_dir: &Path, map_dir: &Path) -> usize {
-    let reference = reference();
+    let mut truth = reference("lanegcn_lane_graphs.tsv");
+    // LaneGCN with a non-FMA BLAS kernel: cooptraj's arithmetic, for the scenes where it differs.
+    truth.extend(reference("lanegcn_lane_graphs_nonfma.tsv"));
     let maps = MapDir::open(map_dir).unwrap();
     let mut failures = Vec::new();
     let mut checked = 0;
     for file in list_scenes(scene_dir).unwrap() {
         let scene = read_scene(&file).unwrap();
-        let want = &reference[&scene.name];
+        let want = &truth[&scene.name];
         let map = maps.get(&scene.city).unwrap();
         let frame = lanegcn_frame(&scene);
         if scene.name != "35" {
@@ -136,13 +136,7 @@ fn check(scene_dir: &Path, map_dir: &Path) -> usize {
             got.push((format!("suc{k}"), edge_digest(&g.suc[k])));
         }
         for (column, value) in got {
-            let accepted = want[&column] == value
-                || NON_FMA_DIGESTS.contains(&(
-                    scene.name.as_str(),
-                    column.as_str(),
-                    value.as_str(),
-                ));
-            if !accepted {
+            if want[&column] != value {
                 failures.push(format!(
                     "scene {} {column}: got {value}, LaneGCN {}",
                     scene.name, want[&column]
@@ -158,6 +152,22 @@ fn check(scene_dir: &Path, map_dir: &Path) -> usize {
         failures.join("\n")
     );
     checked
+}
+
+#[test]
+fn non_fma_reference_differs_only_where_documented() {
+    let fma = reference("lanegcn_lane_graphs.tsv");
+    let mut differ: Vec<String> = reference("lanegcn_lane_graphs_nonfma.tsv")
+        .iter()
+        .flat_map(|(scene, row)| {
+            let fma = &fma[scene];
+            row.iter()
+                .filter(|&(column, value)| fma[column] != *value)
+                .map(move |(column, _)| format!("{scene} {column}"))
+        })
+        .collect();
+    differ.sort();
+    assert_eq!(differ, ["36 feats"]);
 }
 
 #[test]

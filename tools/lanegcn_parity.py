@@ -44,29 +44,44 @@ pair written as u64 LE u then u64 LE v. ``pre0``/``suc0`` are ``graph['pre'][0]`
 ``graph['suc'][0]``, ``pre1..5``/``suc1..5`` the dilations 2, 4, 8, 16, 32, ``left``/``right``
 come from ``preprocess()``.
 
-Reproduce (the commits used for the checked-in fixture are in its first line)::
+Upstream code, at the commits of the checked-in fixtures (each fixture's first line repeats them):
 
-    # fetch tool: github:uber-research/LaneGCN  -> commit 82e1bcc4206c4752833cae250dd61ad67db9dffb
-    #             github:argoverse/argoverse-api -> commit f886ac54fba9f06f8a7d109eb663c7f501b3aa8e
-    # The mirrors lack a few large blobs (misc/video.mp4, a notebook), so `git archive` and
-    # `git worktree add` fail; extract every blob that is present instead, and record the commit:
-    for r in uber-research+LaneGCN argoverse+argoverse-api; do
-      d=/work/.mirror/$r/repo; n=/work/lanegcn_ref/${r#*+}
-      git --git-dir=$d ls-tree -r HEAD | while read -r mode type hash path; do
-        mkdir -p "$n/$(dirname "$path")"
-        git --git-dir=$d cat-file blob $hash > "$n/$path" 2>/dev/null || rm -f "$n/$path"
-      done
-      git --git-dir=$d rev-parse HEAD > $n/REVISION   # read when the checkout is no git tree
-    done
-    python3.11 -m venv /work/venv-ref && . /work/venv-ref/bin/activate
+* uber-research/LaneGCN at ``82e1bcc4206c4752833cae250dd61ad67db9dffb``
+  ("fix argoid/idx mismatch issue by sorted files"),
+* argoverse/argoverse-api at ``f886ac54fba9f06f8a7d109eb663c7f501b3aa8e`` ("Update README.md").
+
+Reproduce, from the repository root (the checkouts and the venv may be anywhere)::
+
+    export LANEGCN_DIR=$HOME/src/LaneGCN ARGOVERSE_API_DIR=$HOME/src/argoverse-api
+    git clone https://github.com/uber-research/LaneGCN "$LANEGCN_DIR"
+    git -C "$LANEGCN_DIR" checkout 82e1bcc4206c4752833cae250dd61ad67db9dffb
+    git clone https://github.com/argoverse/argoverse-api "$ARGOVERSE_API_DIR"
+    git -C "$ARGOVERSE_API_DIR" checkout f886ac54fba9f06f8a7d109eb663c7f501b3aa8e
+    python3.11 -m venv /tmp/lanegcn-venv && . /tmp/lanegcn-venv/bin/activate
     pip install numpy==1.23.5 torch==2.15.0 scipy==1.15.3 pandas==2.3.3 shapely==2.1.2 \
         matplotlib==3.10.9 opencv-python-headless==4.11.0.86 scikit-image==0.24.0 colour==0.1.5 \
-        descartes==1.1.0 omegaconf==2.4.0 tqdm threadpoolctl==3.8.0
-    python tools/lanegcn_parity.py --lanegcn /work/lanegcn_ref/LaneGCN \
-        --argoverse-api /work/lanegcn_ref/argoverse-api \
-        --scenes ../shared/data/argoverse1/forecasting \
-        --maps ../shared/data/argoverse1/map_files \
-        --out tests/fixtures/lanegcn_lane_graphs.tsv [--time] [--dump 35 /tmp/35.json]
+        descartes==1.1.0 omegaconf==2.4.0 tqdm threadpoolctl==3.8.0  # (torch pulls CUDA libs)
+    python tools/lanegcn_parity.py --out tests/fixtures/lanegcn_lane_graphs.tsv
+    OPENBLAS_CORETYPE=Sandybridge python tools/lanegcn_parity.py --scene 36 \
+        --out tests/fixtures/lanegcn_lane_graphs_nonfma.tsv
+
+``--lanegcn``/``--argoverse-api`` default to ``$LANEGCN_DIR``/``$ARGOVERSE_API_DIR``, ``--scenes``/
+``--maps`` to ``../shared/data/argoverse1/{forecasting,map_files}`` beside the repository, and the
+output to stdout; ``--time`` times LaneGCN's core per scene, ``--dump SCENE OUT_JSON`` writes one
+scene's arrays. The header line records the command with the checkouts as ``$LANEGCN_DIR`` and
+``$ARGOVERSE_API_DIR`` and other paths relative to the repository root. A checkout that is no git
+work tree names its commit in a ``REVISION`` file (or pass ``--lanegcn-commit``/
+``--argoverse-commit``): e.g. from a bare mirror that lacks a few large blobs (LaneGCN's
+``misc/video.mp4``, an argoverse-api notebook and test file), where ``git archive`` fails, write out
+every blob that is present::
+
+    export GIT_DIR=$MIRROR   # the bare repository
+    git ls-tree -r "$COMMIT" | while read -r mode type hash path; do
+      mkdir -p "$DEST/$(dirname "$path")"
+      git cat-file blob "$hash" > "$DEST/$path" 2>/dev/null || rm -f "$DEST/$path"
+    done
+    unset GIT_DIR
+    echo "$COMMIT" > "$DEST/REVISION"
 
 numpy < 1.24 is needed because LaneGCN uses ``np.bool``; every other import (cv2, skimage, tqdm,
 omegaconf via argoverse-api's map module) is only needed so the real modules import unmodified;
@@ -74,12 +89,15 @@ threadpoolctl only names numpy's BLAS kernel in the header line.
 
 BLAS caveat: LaneGCN rotates centerlines with ``np.matmul(rot, (centerline - orig).T)`` in float64,
 which numpy hands to OpenBLAS dgemm. An FMA kernel (SkylakeX, Haswell: the default on current
-x86-64) computes each coordinate as ``fma(r[j,1], dy, r[j,0] * dx)``; a non-FMA kernel (e.g.
-``OPENBLAS_CORETYPE=Prescott`` or ``Sandybridge``) as ``r[j,0] * dx + r[j,1] * dy``. The float64
-values differ in ~25% of coordinates, but after LaneGCN's float32 casts only ONE value of the 69
-scenes differs: scene 36, ``feats`` node 693 y (-0.0009498584 with FMA, -0.00094985845 without),
-so scene 36's ``feats`` hash is ``a56ef38b33bf450e`` with an FMA kernel and ``68b15f182be08af9``
-without. The header line names the kernel that produced the file.
+x86-64) computes each coordinate as ``fma(r[j,1], dy, r[j,0] * dx)``; a non-FMA kernel
+(``OPENBLAS_CORETYPE=Sandybridge``, ``Nehalem`` or ``Prescott``) as ``r[j,0] * dx + r[j,1] * dy``,
+which is what cooptraj evaluates. The float64 values differ in ~25% of coordinates, but after
+LaneGCN's float32 casts only ONE value of the 69 scenes differs: scene 36, ``feats`` node 693 y
+(-0.0009498584 with FMA, -0.00094985845 without), so scene 36's ``feats`` hash is
+``a56ef38b33bf450e`` with an FMA kernel and ``68b15f182be08af9`` without (a non-FMA run over all 69
+scenes differs from the FMA one in that cell only). ``lanegcn_lane_graphs.tsv`` is the default
+(FMA) run, ``lanegcn_lane_graphs_nonfma.tsv`` the non-FMA run of scene 36; the header line names
+the kernel that produced each.
 
 Data facts worth knowing (printed to stderr by the run): in scene 35 the AGENT does not move between
 steps 18 and 19, so LaneGCN's heading ``pi - arctan2(traj[18] - orig)`` comes from the float32
@@ -415,12 +433,61 @@ def diagnostics(ref: LaneGCN, store: Dict[str, Any]) -> List[str]:
     return notes
 
 
+REPO = Path(__file__).resolve().parent.parent
+SHARED_AV1 = REPO.parent / "shared" / "data" / "argoverse1"
+
+
+def env_path(name: str) -> Optional[Path]:
+    value = os.environ.get(name)
+    return Path(value) if value else None
+
+
+def repo_relative(path: Path) -> str:
+    """``path`` relative to the repository root (where the recorded command is run)."""
+    return os.path.relpath(os.path.abspath(path), REPO)
+
+
+def recorded_command(args: argparse.Namespace) -> str:
+    """The command that wrote this output, portable: checkouts as the recipe's variables."""
+    parts = []
+    if os.environ.get("OPENBLAS_CORETYPE"):
+        parts.append(f"OPENBLAS_CORETYPE={os.environ['OPENBLAS_CORETYPE']}")
+    parts += ["python", "tools/lanegcn_parity.py"]
+    parts += ["--lanegcn", '"$LANEGCN_DIR"', "--argoverse-api", '"$ARGOVERSE_API_DIR"']
+    parts += ["--scenes", repo_relative(args.scenes), "--maps", repo_relative(args.maps)]
+    for scene in args.scene or []:
+        parts += ["--scene", scene]
+    if args.out:
+        parts += ["--out", repo_relative(args.out)]
+    return " ".join(parts)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--lanegcn", type=Path, required=True, help="LaneGCN checkout")
-    ap.add_argument("--argoverse-api", type=Path, required=True, help="argoverse-api checkout")
-    ap.add_argument("--scenes", type=Path, required=True, help="folder of forecasting CSVs")
-    ap.add_argument("--maps", type=Path, required=True, help="folder of the AV1 map files")
+    ap.add_argument(
+        "--lanegcn",
+        type=Path,
+        default=env_path("LANEGCN_DIR"),
+        help="LaneGCN checkout (default: $LANEGCN_DIR)",
+    )
+    ap.add_argument(
+        "--argoverse-api",
+        type=Path,
+        default=env_path("ARGOVERSE_API_DIR"),
+        help="argoverse-api checkout (default: $ARGOVERSE_API_DIR)",
+    )
+    ap.add_argument(
+        "--scenes",
+        type=Path,
+        default=SHARED_AV1 / "forecasting",
+        help="folder of forecasting CSVs (default: ../shared/data/argoverse1/forecasting)",
+    )
+    ap.add_argument(
+        "--maps",
+        type=Path,
+        default=SHARED_AV1 / "map_files",
+        help="folder of the AV1 map files (default: ../shared/data/argoverse1/map_files)",
+    )
     ap.add_argument("--out", type=Path, help="TSV to write (default: stdout)")
     ap.add_argument("--scene", action="append", help="only these scenes (file stems)")
     ap.add_argument("--dump", nargs=2, metavar=("SCENE", "OUT_JSON"), help="dump one scene")
@@ -429,6 +496,10 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     ap.add_argument("--lanegcn-commit", help="override the LaneGCN commit in the header")
     ap.add_argument("--argoverse-commit", help="override the argoverse-api commit in the header")
     args = ap.parse_args(argv)
+    if args.lanegcn is None:
+        ap.error("give --lanegcn or set LANEGCN_DIR")
+    if args.argoverse_api is None:
+        ap.error("give --argoverse-api or set ARGOVERSE_API_DIR")
 
     t0 = time.perf_counter()
     ref = LaneGCN(args.lanegcn, args.argoverse_api, args.scenes, args.maps)
@@ -459,11 +530,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
 
     lc = args.lanegcn_commit or git_commit(args.lanegcn)
     ac = args.argoverse_commit or git_commit(args.argoverse_api)
-    cmd = "python tools/lanegcn_parity.py --lanegcn LaneGCN --argoverse-api argoverse-api"
-    cmd += " --scenes ../shared/data/argoverse1/forecasting"
-    cmd += (
-        " --maps ../shared/data/argoverse1/map_files --out tests/fixtures/lanegcn_lane_graphs.tsv"
-    )
+    cmd = recorded_command(args)
     lines = [
         f"# LaneGCN preprocessing reference; uber-research/LaneGCN@{lc}"
         f" argoverse/argoverse-api@{ac}; torch {ref.torch.__version__.split('+')[0]}"
