@@ -126,7 +126,8 @@ fn bench(c: &mut Criterion) {
     g.bench_function(format!("stage_validate_all_{n}_scenes"), |b| {
         b.iter(|| {
             for graph in &graphs {
-                black_box(graph.validate().unwrap());
+                graph.validate().unwrap();
+                black_box(graph);
             }
         })
     });

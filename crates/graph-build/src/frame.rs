@@ -161,8 +161,17 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
     {
         return fail("track 0 must be the AGENT, observed at step 19".into());
     }
-    let bad = (0..cells)
-        .find(|&k| scene.observed[k] && !scene.xy_m[k].iter().all(|v| v.abs() <= MAX_ABS_COORD_M));
+    // One branch-free (vectorised) pass over every cell; unobserved cells hold 0, which passes.
+    // Only when it fails is the culprit looked for.
+    let in_range = |v: &f64| v.abs() <= MAX_ABS_COORD_M;
+    let all_ok = scene
+        .xy_m
+        .as_flattened()
+        .iter()
+        .fold(true, |ok, v| ok & in_range(v));
+    let bad = (!all_ok)
+        .then(|| (0..cells).find(|&k| scene.observed[k] && !scene.xy_m[k].iter().all(in_range)))
+        .flatten();
     if let Some(k) = bad {
         let (track, step) = (k / scene.num_steps(), k % scene.num_steps());
         return fail(format!(

@@ -179,7 +179,7 @@ fn validate_parts(
             return fail(name, format!("length {got}, expected {want}"));
         }
     }
-    let finite2 = |v: &[[f32; 2]]| v.as_flattened().iter().all(|x| x.is_finite());
+    let finite2 = |v: &[[f32; 2]]| all_finite(v.as_flattened());
     for (name, v) in [
         ("actor_pos", &actors.pos),
         ("gt_future", &actors.gt_future),
@@ -200,7 +200,7 @@ fn validate_parts(
         ("lane_intersect", &lanes.intersect),
         ("traj_t", &trajs.t),
     ] {
-        if !v.iter().all(|x| x.is_finite()) {
+        if !all_finite(v) {
             return fail(name, "holds a non-finite value".into());
         }
     }
@@ -208,25 +208,25 @@ fn validate_parts(
         return fail("actor_kind", format!("value {k} is not 0, 1 or 2"));
     }
     for (name, owners) in [("path_owner", &paths.owner), ("traj_owner", &trajs.owner)] {
-        if let Some(o) = owners.iter().find(|&&o| o < 0 || o as usize >= na) {
+        if let Some(o) = out_of_bounds(owners, na) {
             return fail(name, format!("owner {o} is not one of {na} actors"));
         }
     }
-    let mut edge_sets: Vec<(String, &Edges, usize, usize, usize)> = Vec::new();
-    for (k, e) in lanes.pre.iter().enumerate() {
-        edge_sets.push((format!("lane_pre{k}"), e, nl, nl, 0));
+    // (prefix, family, level, edges, source count, target count, features); the array's name is
+    // only spelled out for an error.
+    let mut edge_sets: Vec<EdgeCheck> = Vec::new();
+    for (family, sets, n) in [
+        ("lane_pre", &lanes.pre, nl),
+        ("lane_suc", &lanes.suc, nl),
+        ("path_pre", &paths.pre, np),
+        ("path_suc", &paths.suc, np),
+    ] {
+        for (k, e) in sets.iter().enumerate() {
+            edge_sets.push(("", family, Some(k), e, n, n, 0));
+        }
     }
-    for (k, e) in lanes.suc.iter().enumerate() {
-        edge_sets.push((format!("lane_suc{k}"), e, nl, nl, 0));
-    }
-    edge_sets.push(("lane_left".into(), &lanes.left, nl, nl, 0));
-    edge_sets.push(("lane_right".into(), &lanes.right, nl, nl, 0));
-    for (k, e) in paths.pre.iter().enumerate() {
-        edge_sets.push((format!("path_pre{k}"), e, np, np, 0));
-    }
-    for (k, e) in paths.suc.iter().enumerate() {
-        edge_sets.push((format!("path_suc{k}"), e, np, np, 0));
-    }
+    edge_sets.push(("", "lane_left", None, &lanes.left, nl, nl, 0));
+    edge_sets.push(("", "lane_right", None, &lanes.right, nl, nl, 0));
     let counts = NodeCounts {
         actor: na,
         lane: nl,
@@ -234,18 +234,25 @@ fn validate_parts(
         traj: nt,
     };
     for (name, e, src, dst) in fusion.named() {
+        let dim = Fusion::attr_dim(src);
         edge_sets.push((
-            format!("edge_{name}"),
+            "edge_",
+            name,
+            None,
             e,
             counts.get(src),
             counts.get(dst),
-            Fusion::attr_dim(src),
+            dim,
         ));
     }
-    for (name, e, ns, nt_, dim) in edge_sets {
+    for (prefix, family, level, e, ns, nt_, dim) in edge_sets {
+        let name = || match level {
+            Some(k) => format!("{prefix}{family}{k}"),
+            None => format!("{prefix}{family}"),
+        };
         if e.index.len() % 2 != 0 || e.attr_dim != dim || e.attr.len() != e.len() * dim {
             return fail(
-                &name,
+                &name(),
                 format!(
                     "shape: index {} values, attr {} x {}",
                     e.index.len(),
@@ -254,15 +261,48 @@ fn validate_parts(
                 ),
             );
         }
-        if let Some(s) = e.sources().iter().find(|&&s| s < 0 || s as usize >= ns) {
-            return fail(&name, format!("source {s} out of bounds ({ns} nodes)"));
+        if let Some(s) = out_of_bounds(e.sources(), ns) {
+            return fail(&name(), format!("source {s} out of bounds ({ns} nodes)"));
         }
-        if let Some(t) = e.targets().iter().find(|&&t| t < 0 || t as usize >= nt_) {
-            return fail(&name, format!("target {t} out of bounds ({nt_} nodes)"));
+        if let Some(t) = out_of_bounds(e.targets(), nt_) {
+            return fail(&name(), format!("target {t} out of bounds ({nt_} nodes)"));
         }
-        if !e.attr.iter().all(|x| x.is_finite()) {
-            return fail(&name, "holds a non-finite feature".into());
+        if !all_finite(&e.attr) {
+            return fail(&name(), "holds a non-finite feature".into());
         }
     }
     Ok(())
+}
+
+/// An edge set to check: (name prefix, family, level, edges, source count, target count,
+/// features per edge).
+type EdgeCheck<'a> = (
+    &'a str,
+    &'a str,
+    Option<usize>,
+    &'a Edges,
+    usize,
+    usize,
+    usize,
+);
+
+/// Whether every value is finite. A fold without early exit, so the compiler vectorises it:
+/// validation runs on every built graph.
+fn all_finite(v: &[f32]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+/// The first index outside `0..n`, if any. The common case (none) is decided by one branch-free
+/// fold that SSE2 vectorises: `x` is in bounds exactly when the sign bit of `!x & (x - n)` is
+/// set (`x >= 0` and `x - n < 0`), so the AND of these over all indices is negative exactly
+/// when every index is in bounds. Precondition: `n <= i64::MAX`.
+fn out_of_bounds(v: &[i64], n: usize) -> Option<i64> {
+    let n = n as i64;
+    let all = v
+        .iter()
+        .fold(-1i64, |acc, &x| acc & (!x & x.wrapping_sub(n)));
+    if all < 0 {
+        return None;
+    }
+    v.iter().copied().find(|&x| x < 0 || x >= n)
 }
