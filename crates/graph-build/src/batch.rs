@@ -132,8 +132,12 @@ pub fn build_batch(
 mod tests {
     use super::*;
 
+    /// The tests here share the process's pool; they run one at a time.
+    static SERIAL: Mutex<()> = Mutex::new(());
+
     #[test]
     fn one_thread_touches_no_pool() {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let out = run_indexed(8, 1, |i| Ok(i * 2)).unwrap();
         assert_eq!(out, [0, 2, 4, 6, 8, 10, 12, 14]);
         assert!(
@@ -158,6 +162,7 @@ mod tests {
 
     #[test]
     fn the_lowest_failing_index_is_reported() {
+        let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         // Index 1 fails late, index 6 at once: a first-come error would usually be index 6.
         for _ in 0..10 {
             let err = run_indexed(8, 2, |i| match i {
