@@ -179,5 +179,7 @@ mod tests {
                 "{err}"
             );
         }
+        // Leave no pool behind for `one_thread_touches_no_pool`, whichever runs first.
+        *POOL.lock().unwrap_or_else(|e| e.into_inner()) = None;
     }
 }
