@@ -1,0 +1,68 @@
+"""The training loss of SPEC section 5: SmoothL1 on the best mode plus cross-entropy on its
+index, over the predicted actors of a batch."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from .nn.model import Prediction
+
+__all__ = ["LossTerms", "best_mode", "predicted_actors", "trajectory_loss"]
+
+#: ``actor_kind`` of trajectory actors (their future is given, not predicted).
+TRAJECTORY_KIND = 2
+
+
+@dataclass
+class LossTerms:
+    """``total = pos + cls``; ``actors`` predicted actors and ``steps`` valid steps counted."""
+
+    total: Tensor
+    pos: Tensor
+    cls: Tensor
+    actors: int
+    steps: int
+
+
+def predicted_actors(batch: Mapping[str, Tensor]) -> Tensor:
+    """Boolean [A]: not a trajectory actor, and at least one valid future step."""
+    return (batch["actor_kind"] != TRAJECTORY_KIND) & batch["gt_valid"].any(dim=1)
+
+
+def best_mode(traj: Tensor, gt: Tensor, valid: Tensor) -> Tensor:
+    """Per actor, the mode closest to the ground truth at its last valid future step.
+
+    ``traj`` [A, M, H, 2], ``gt`` [A, H, 2], ``valid`` [A, H] (each actor has >= 1 valid step).
+    """
+    steps = torch.arange(valid.shape[1], device=valid.device)
+    last = torch.where(valid, steps, -1).max(dim=1).values  # [A]
+    idx = torch.arange(traj.shape[0], device=traj.device)
+    end_pred = traj[idx, :, last]  # [A, M, 2]
+    end_gt = gt[idx, last][:, None, :]  # [A, 1, 2]
+    return torch.linalg.vector_norm(end_pred - end_gt, dim=2).argmin(dim=1)
+
+
+def trajectory_loss(pred: Prediction, batch: Mapping[str, Tensor]) -> LossTerms:
+    """SPEC 5: ``L_pos`` = SmoothL1 (beta 1, summed over x and y) of the best mode over valid
+    steps, summed over predicted actors and divided by their valid steps; ``L_cls`` =
+    cross-entropy of the logits against the best mode, averaged over predicted actors. A batch
+    with no predicted actor gives zero losses (still connected to the graph)."""
+    keep = predicted_actors(batch)
+    traj, logits = pred.traj[keep], pred.logits[keep]
+    gt, valid = batch["gt_future"][keep], batch["gt_valid"][keep]
+    n = int(keep.sum())
+    if n == 0:
+        zero = pred.traj.sum() * 0.0 + pred.logits.sum() * 0.0
+        return LossTerms(zero, zero, zero, 0, 0)
+    m = best_mode(traj, gt, valid)
+    best = traj[torch.arange(n, device=traj.device), m]  # [n, H, 2]
+    per_step = F.smooth_l1_loss(best, gt, beta=1.0, reduction="none").sum(dim=2)  # [n, H]
+    steps = int(valid.sum())
+    pos = (per_step * valid).sum() / steps
+    cls = F.cross_entropy(logits, m)
+    return LossTerms(pos + cls, pos, cls, n, steps)

@@ -1,0 +1,15 @@
+"""The network of SPEC section 4 in PyTorch + PyG: configuration, layers and the model."""
+
+from .config import FUSION_MODULES, MODULE_ORDER, PRESETS, ModelConfig, config_from_preset
+from .model import CoopTrajNet, Prediction, count_parameters
+
+__all__ = [
+    "FUSION_MODULES",
+    "MODULE_ORDER",
+    "PRESETS",
+    "CoopTrajNet",
+    "ModelConfig",
+    "Prediction",
+    "config_from_preset",
+    "count_parameters",
+]

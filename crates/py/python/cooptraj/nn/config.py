@@ -1,0 +1,161 @@
+"""The model configuration (SPEC section 4): widths, heads, layer counts, dilations and the module
+set, with the presets ``paper`` (the default), ``small`` and ``tiny``, readable from and
+writable to JSON."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, Mapping, Tuple, Union
+
+__all__ = ["FUSION_MODULES", "MODULE_ORDER", "ModelConfig", "PRESETS", "config_from_preset"]
+
+#: The fusion modules (GATv2 source -> target), named as the edge arrays ``edge_<name>``.
+FUSION_MODULES: Tuple[str, ...] = ("l2p", "p2a", "a2l", "t2l", "l2a", "a2a", "t2a")
+#: SPEC 4.5: MapNet(lanes) -> L2P -> P2P -> P2A -> A2L -> L2L -> T2L -> L2A -> A2A -> T2A -> head.
+MODULE_ORDER: Tuple[str, ...] = ("l2p", "p2p", "p2a", "a2l", "l2l", "t2l", "l2a", "a2a", "t2a")
+#: What the Baseline (SPEC 4.7) keeps: no module that reads a path or a trajectory.
+BASELINE_MODULES: Tuple[str, ...] = ("a2l", "l2l", "l2a", "a2a")
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Every architecture parameter of the network. Units: features, steps, modes.
+
+    ``d`` is the node feature width; ``heads * head_dim`` must equal ``d`` (GATv2 heads are
+    concatenated). ``modules`` is the subset of :data:`MODULE_ORDER` that runs, in that order;
+    MapNet (the first lane LaneConv block) and the head always run. ``baseline`` removes every
+    module that reads cooperative information and zeroes the TCN's future input.
+    """
+
+    d: int = 256
+    heads: int = 8
+    head_dim: int = 32
+    head_width: int = 4096
+    tcn_dilations: Tuple[int, ...] = (1, 3, 9)
+    lane_layers: int = 4
+    path_layers: int = 4
+    fusion_layers: int = 2
+    lane_dilations: int = 6
+    path_dilations: int = 4
+    modes: int = 6
+    history_steps: int = 20
+    future_steps: int = 30
+    modules: Tuple[str, ...] = MODULE_ORDER
+    baseline: bool = False
+    #: Fusion radii, metres (informational: the graph builder applies them; SPEC 3).
+    thresholds_m: Dict[str, float] = field(
+        default_factory=lambda: {
+            "l2p": 7.0,
+            "a2l": 7.0,
+            "t2l": 7.0,
+            "l2a": 7.0,
+            "a2a": 100.0,
+            "t2a": 100.0,
+        }
+    )
+
+    def __post_init__(self) -> None:
+        def bad(msg: str) -> None:
+            raise ValueError(f"ModelConfig: {msg}")
+
+        for name in ("d", "heads", "head_dim", "head_width", "modes"):
+            if getattr(self, name) < 1:
+                bad(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.heads * self.head_dim != self.d:
+            bad(f"heads * head_dim = {self.heads * self.head_dim} must equal d = {self.d}")
+        if self.d % 2:
+            bad(f"d must be even (the TCN's first width is d / 2), got {self.d}")
+        for name in ("lane_layers", "path_layers", "fusion_layers"):
+            if getattr(self, name) < 1:
+                bad(f"{name} must be >= 1")
+        if not 1 <= self.lane_dilations <= 6 or not 1 <= self.path_dilations <= 4:
+            bad("lane_dilations must be in 1..6 and path_dilations in 1..4 (the builder's levels)")
+        if len(self.tcn_dilations) != 3 or any(k < 1 for k in self.tcn_dilations):
+            bad(f"tcn_dilations must be three positive ints, got {self.tcn_dilations}")
+        unknown = [m for m in self.modules if m not in MODULE_ORDER]
+        if unknown:
+            bad(f"unknown modules {unknown}; known: {list(MODULE_ORDER)}")
+        if list(self.modules) != [m for m in MODULE_ORDER if m in self.modules]:
+            bad(f"modules must follow the order {list(MODULE_ORDER)}")
+        if self.history_steps + self.future_steps != 50 or self.history_steps != 20:
+            bad("the builder's sequences are 20 history + 30 future steps")
+        object.__setattr__(self, "modules", tuple(self.modules))
+        object.__setattr__(self, "tcn_dilations", tuple(self.tcn_dilations))
+        if self.baseline:
+            object.__setattr__(
+                self, "modules", tuple(m for m in self.modules if m in BASELINE_MODULES)
+            )
+
+    @property
+    def uses_paths(self) -> bool:
+        """Whether any module reads path nodes (and so the path encoder exists)."""
+        return any(m in self.modules for m in ("l2p", "p2p", "p2a"))
+
+    def to_dict(self) -> Dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["modules"] = list(self.modules)
+        out["tcn_dilations"] = list(self.tcn_dilations)
+        return out
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> "ModelConfig":
+        """The inverse of :meth:`to_dict`. An unknown key is an error naming it."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"ModelConfig: unknown keys {unknown}; known: {sorted(known)}")
+        kwargs = dict(values)
+        for key in ("modules", "tcn_dilations"):
+            if key in kwargs:
+                kwargs[key] = tuple(kwargs[key])
+        return cls(**kwargs)
+
+    def save(self, path: PathLike) -> None:
+        """Writes the configuration as JSON (atomically)."""
+        tmp = f"{os.fspath(path)}.tmp-{os.getpid()}"
+        with open(tmp, "w") as f:
+            json.dump(self.to_dict(), f, indent=2, sort_keys=True)
+            f.write("\n")
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: PathLike) -> "ModelConfig":
+        """Reads a JSON file written by :meth:`save` (or by hand); unknown keys are errors."""
+        with open(path) as f:
+            try:
+                values = json.load(f)
+            except json.JSONDecodeError as e:
+                raise ValueError(f"{os.fspath(path)}: not JSON: {e}") from None
+        if not isinstance(values, dict):
+            raise ValueError(f"{os.fspath(path)}: expected a JSON object")
+        try:
+            return cls.from_dict(values)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{os.fspath(path)}: {e}") from None
+
+
+PRESETS: Dict[str, ModelConfig] = {
+    "paper": ModelConfig(),
+    "small": ModelConfig(d=128, heads=4, head_dim=32, head_width=1024),
+    "tiny": ModelConfig(
+        d=32,
+        heads=2,
+        head_dim=16,
+        head_width=64,
+        lane_layers=2,
+        path_layers=2,
+        fusion_layers=1,
+    ),
+}
+
+
+def config_from_preset(name: str, *, baseline: bool = False) -> ModelConfig:
+    """A preset by name (``paper``, ``small``, ``tiny``), optionally as its Baseline."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    return dataclasses.replace(PRESETS[name], baseline=baseline)
