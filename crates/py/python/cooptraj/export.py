@@ -26,16 +26,24 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-import torch
-from torch import Tensor, nn
+# The CLI's output stays its own: PyG's import-time notice on torch 2.15 is about PyG's
+# internals, nothing a user of this command can act on.
+if __name__ == "__main__":
+    warnings.filterwarnings(
+        "ignore", message=r"`torch\.jit\.script` is deprecated", category=FutureWarning
+    )
 
-from .checkpoint import CheckpointError
-from .checkpoint import load_model as load_checkpoint_model
-from .nn.config import ModelConfig
-from .nn.model import NOW_STEP, CoopTrajNet
+import torch  # noqa: E402
+from torch import Tensor, nn  # noqa: E402
+
+from .checkpoint import CheckpointError  # noqa: E402
+from .checkpoint import load_model as load_checkpoint_model  # noqa: E402
+from .nn.config import ModelConfig  # noqa: E402
+from .nn.model import NOW_STEP, CoopTrajNet  # noqa: E402
 
 __all__ = [
     "EXPORT_FORMAT",
