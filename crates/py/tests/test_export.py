@@ -15,7 +15,7 @@ from typing import Dict, Tuple
 import cooptraj
 import pytest
 import torch
-from conftest import MAPS, REPO, SCENES
+from conftest import MAPS, SCENES
 from cooptraj.checkpoint import save_checkpoint
 from cooptraj.export import (
     EXPORT_FORMAT,
@@ -304,7 +304,8 @@ def test_non_float_state_is_refused(tmp_path: Path) -> None:
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(REPO / "crates" / "py" / "python")}
+    # the folder the cooptraj under test came from (the source tree, or site-packages in CI)
+    env = {**os.environ, "PYTHONPATH": str(Path(cooptraj.__file__).resolve().parents[1])}
     return subprocess.run(
         [sys.executable, "-m", "cooptraj.export", *args],
         env=env,

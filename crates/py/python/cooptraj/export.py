@@ -480,8 +480,12 @@ def load_export(
     }
     listed: Dict[str, Tuple[List[int], str]] = {}
     for name, entry in doc["tensors"].items():
-        if not isinstance(entry, dict) or "shape" not in entry or "dtype" not in entry:
-            raise ExportError(f"{json_path}: tensors[{name!r}] needs 'shape' and 'dtype'")
+        if (
+            not isinstance(entry, dict)
+            or not isinstance(entry.get("shape"), list)
+            or not isinstance(entry.get("dtype"), str)
+        ):
+            raise ExportError(f"{json_path}: tensors[{name!r}] needs a 'shape' list and a 'dtype'")
         listed[name] = (list(entry["shape"]), entry["dtype"])
     problem = _first_mismatch(expected, listed)
     if problem:
