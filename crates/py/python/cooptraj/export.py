@@ -25,6 +25,7 @@ import hashlib
 import json
 import math
 import os
+import secrets
 import sys
 import warnings
 from pathlib import Path
@@ -325,7 +326,7 @@ def export_model(
         ),
         "source": _jsonable(dict(source or {})),
     }
-    tag = f".tmp-{os.getpid()}"
+    tag = f".tmp-{os.getpid()}-{secrets.token_hex(4)}"  # unique per writer, even per thread
     tmp_weights = out / f".{WEIGHTS_FILE}{tag}"
     tmp_json = out / f".{JSON_FILE}{tag}"
     try:
