@@ -300,7 +300,7 @@ def test_non_float_state_is_refused(tmp_path: Path) -> None:
     model.tcn.register_buffer("counter", torch.zeros((), dtype=torch.int64))
     with pytest.raises(ExportError, match="'tcn.counter' is torch.int64"):
         export_model(model, tmp_path / "out")
-    assert not (tmp_path / "out" / "model.json").exists()
+    assert not (tmp_path / "out").exists()
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

@@ -308,7 +308,6 @@ def export_model(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ExportError(f"{out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     weights = _weights_of(model)
     doc: Dict[str, Any] = {
         "format": EXPORT_FORMAT,
@@ -326,6 +325,7 @@ def export_model(
         ),
         "source": _jsonable(dict(source or {})),
     }
+    out.mkdir(parents=True, exist_ok=True)
     tag = f".tmp-{os.getpid()}-{secrets.token_hex(4)}"  # unique per writer, even per thread
     tmp_weights = out / f".{WEIGHTS_FILE}{tag}"
     tmp_json = out / f".{JSON_FILE}{tag}"
