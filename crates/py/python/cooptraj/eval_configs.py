@@ -1,0 +1,132 @@
+"""What is evaluated: the cooperative-information settings of the paper's Table I (SPEC 7) and
+sweeps (Figs. 3 and 4), and the data source every setting reads its scenes from."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, Optional, Tuple
+
+from .data import ArgoverseDataset, SyntheticDataset
+
+__all__ = [
+    "BETA_SWEEP",
+    "DataSource",
+    "EvalConfig",
+    "TABLE_CONFIGS",
+    "THETA_GT_SWEEP",
+    "THETA_TYPE_SWEEP",
+    "beta_sweep_configs",
+    "config_by_name",
+    "theta_sweep_configs",
+]
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation setting: ``theta_gt`` (fraction of the other candidates made
+    cooperative), ``theta_type`` (fraction of those sending trajectories rather than paths),
+    ``theta_aoi`` (whether the AOI sends its path) and ``beta`` (the re-timing factor of every
+    cooperative actor). ``baseline`` marks the Baseline row: the baseline model on config I
+    data."""
+
+    name: str
+    theta_gt: float
+    theta_type: float
+    theta_aoi: bool
+    beta: float = 1.0
+    baseline: bool = False
+
+    @property
+    def data_key(self) -> Tuple[float, float, bool, float]:
+        """What the graphs depend on (for reusing an evaluation of equal settings)."""
+        return (self.theta_gt, self.theta_type, self.theta_aoi, self.beta)
+
+
+#: SPEC 7 / paper Table I, beta 1.
+TABLE_CONFIGS: Tuple[EvalConfig, ...] = (
+    EvalConfig("I", 0.0, 0.0, False),
+    EvalConfig("II", 1.0, 0.0, False),
+    EvalConfig("III", 1.0, 1.0, False),
+    EvalConfig("IV", 0.0, 0.0, True),
+    EvalConfig("V", 1.0, 0.0, True),
+    EvalConfig("VI", 1.0, 1.0, True),
+)
+BASELINE_CONFIG = EvalConfig("Baseline", 0.0, 0.0, False, baseline=True)
+
+#: Fig. 3: theta_gt 0, 0.1, ..., 1 (i / 10 is the nearest double to each literal) for theta_type
+#: 0 and 1, theta_AOI no, beta 1.
+THETA_GT_SWEEP: Tuple[float, ...] = tuple(i / 10 for i in range(11))
+THETA_TYPE_SWEEP: Tuple[float, ...] = (0.0, 1.0)
+#: Fig. 4: beta 0.1, 0.2, ..., 2.0 at theta_gt 0, theta_type 0, theta_AOI yes.
+BETA_SWEEP: Tuple[float, ...] = tuple(i / 10 for i in range(1, 21))
+
+
+def config_by_name(name: str) -> EvalConfig:
+    """The Table I configuration named ``name`` (``I`` ... ``VI``)."""
+    for c in TABLE_CONFIGS:
+        if c.name == name:
+            return c
+    raise ValueError(
+        f"unknown configuration {name!r}; choose one of {[c.name for c in TABLE_CONFIGS]}"
+    )
+
+
+def theta_sweep_configs() -> List[EvalConfig]:
+    """The Fig. 3 settings, theta_type major, theta_gt minor."""
+    return [
+        EvalConfig(f"theta_gt={g:g},theta_type={t:g}", g, t, False)
+        for t in THETA_TYPE_SWEEP
+        for g in THETA_GT_SWEEP
+    ]
+
+
+def beta_sweep_configs() -> List[EvalConfig]:
+    """The Fig. 4 settings, by increasing beta."""
+    return [EvalConfig(f"beta={b:g}", 0.0, 0.0, True, beta=b) for b in BETA_SWEEP]
+
+
+@dataclass(frozen=True)
+class DataSource:
+    """Where the scenes come from: Argoverse-format ``data`` + ``maps`` folders, or
+    ``synthetic`` scenes of the generator with ``generator_seed``. ``max_scenes`` keeps the
+    first scenes (in the dataset's index order, i.e. sorted file names)."""
+
+    data: Optional[Path] = None
+    maps: Optional[Path] = None
+    synthetic: Optional[int] = None
+    generator_seed: int = 0
+    max_scenes: Optional[int] = None
+
+    def check(self) -> None:
+        """Raises ``FileNotFoundError`` naming the first input folder that does not exist."""
+        if self.synthetic is None:
+            for folder in (self.data, self.maps):
+                if folder is None or not Path(folder).is_dir():
+                    raise FileNotFoundError(f"{folder}: no such data folder")
+
+    def dataset(self, config: EvalConfig, seed: int) -> ArgoverseDataset:
+        """The scenes in eval mode under ``config``; the draws depend on (``seed``, epoch 0,
+        scene) only."""
+        kwargs = dict(
+            mode="eval",
+            seed=seed,
+            theta_gt=config.theta_gt,
+            theta_type=config.theta_type,
+            theta_aoi=config.theta_aoi,
+            beta=config.beta,
+        )
+        if self.synthetic is not None:
+            return SyntheticDataset(
+                scenes=self.synthetic, generator_seed=self.generator_seed, **kwargs
+            )
+        assert self.data is not None and self.maps is not None
+        return ArgoverseDataset(os.fspath(self.data), os.fspath(self.maps), **kwargs)
+
+    def indices(self, dataset: ArgoverseDataset) -> List[int]:
+        """The scene indices evaluated."""
+        n = len(dataset)
+        if self.max_scenes is not None:
+            n = min(n, self.max_scenes)
+        return list(range(n))

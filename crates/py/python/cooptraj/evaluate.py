@@ -1,0 +1,306 @@
+"""``python -m cooptraj.evaluate``: the paper's Table I (Baseline and configurations I-VI), the
+sweeps of Figs. 3 and 4 and scene plots in the style of Fig. 5, for a trained model.
+
+Every configuration reads the scenes in eval mode with the same ``--seed`` at epoch 0, so its
+cooperative draws depend on (seed, 0, scene) only and the same inputs give identical CSVs. The
+metrics count each scene's AOI if all 30 of its future steps are observed
+(:func:`cooptraj.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a fraction),
+``table.md``, ``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and
+``scene_<name>.png``, each written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from .atomic_io import write_text_atomic
+from .eval_configs import (
+    BASELINE_CONFIG,
+    TABLE_CONFIGS,
+    DataSource,
+    EvalConfig,
+    config_by_name,
+)
+from .eval_run import METRIC_COLUMNS, ConfigResult, batches_of, evaluate_config
+
+__all__ = ["main", "format_table", "table_csv", "table_markdown"]
+
+TableRow = Tuple[EvalConfig, Dict[str, float]]
+
+
+def _default_threads() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="python -m cooptraj.evaluate",
+        description="Evaluate a model as in the paper: Table I, the theta and beta sweeps, "
+        "scene plots.",
+    )
+    p.add_argument("model", type=Path, help="checkpoint file or export folder")
+    p.add_argument("--baseline", type=Path, help="the Baseline model (checkpoint or export)")
+    p.add_argument("--data", type=Path, help="folder of Argoverse forecasting CSVs")
+    p.add_argument("--maps", type=Path, help="folder of Argoverse vector map XMLs")
+    p.add_argument("--synthetic", type=int, metavar="N", help="evaluate N synthetic scenes")
+    p.add_argument("--generator-seed", type=int, default=0, metavar="S")
+    p.add_argument("--out", type=Path, required=True, help="output folder (created)")
+    p.add_argument("--batch-size", type=int, default=32)
+    p.add_argument("--threads", type=int, default=None, help="default: the usable cores")
+    p.add_argument("--seed", type=int, default=0, help="seed of the cooperative draws")
+    p.add_argument(
+        "--max-scenes", type=int, default=None, metavar="N", help="evaluate only the first N scenes"
+    )
+    p.add_argument("--no-sweeps", action="store_true", help="skip the theta and beta sweeps")
+    p.add_argument(
+        "--plot-scenes",
+        type=int,
+        default=3,
+        metavar="N",
+        help="scene plots of the first N counted scenes (default 3; 0: none)",
+    )
+    p.add_argument(
+        "--plot-config",
+        default="VI",
+        help="the configuration with cooperative information in the scene plots "
+        "(default VI; compared with I)",
+    )
+    args = p.parse_args(argv)
+    if (args.synthetic is None) == (args.data is None):
+        p.error("give either --data DIR --maps DIR or --synthetic N")
+    if args.data is not None and args.maps is None:
+        p.error("--data needs --maps")
+    for name in ("batch_size", "synthetic", "max_scenes", "threads"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            p.error(f"--{name.replace('_', '-')} must be at least 1")
+    if args.plot_scenes < 0:
+        p.error("--plot-scenes must be at least 0")
+    try:
+        config_by_name(args.plot_config)
+    except ValueError as e:
+        p.error(str(e))
+    return args
+
+
+def _load(path: Path):  # noqa: ANN202 - CoopTrajNet, imported with torch
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such model file or export folder")
+    from .model_io import load_model
+
+    try:
+        return load_model(path)
+    except Exception as e:  # noqa: BLE001 - any failure to read the model names the path
+        msg = str(e)
+        raise ValueError(msg if os.fspath(path) in msg else f"{path}: {msg}") from None
+
+
+def _fmt_mr(v: float) -> str:
+    return f"{100 * v:.1f} %"
+
+
+def _params(c: EvalConfig) -> List[str]:
+    if c.baseline:
+        return ["N/A", "N/A", "N/A"]
+    return [
+        f"{100 * c.theta_gt:.0f} %",
+        f"{100 * c.theta_type:.0f} %",
+        "yes" if c.theta_aoi else "no",
+    ]
+
+
+def _display_rows(rows: Sequence[TableRow]) -> List[List[str]]:
+    out = []
+    for c, m in rows:
+        cells = [c.name, *_params(c)]
+        for col in METRIC_COLUMNS:
+            cells.append(_fmt_mr(m[col]) if col.startswith("MR") else f"{m[col]:.3f}")
+        out.append(cells)
+    return out
+
+
+_HEADER = ["config", "θ_gt", "θ_type", "θ_AOI", *METRIC_COLUMNS]
+
+
+def format_table(rows: Sequence[TableRow]) -> str:
+    """Table I as aligned text."""
+    body = _display_rows(rows)
+    widths = [max(len(r[i]) for r in [_HEADER, *body]) for i in range(len(_HEADER))]
+    lines = []
+    for r in [_HEADER, *body]:
+        lines.append(
+            "  ".join(
+                cell.ljust(w) if i == 0 else cell.rjust(w)
+                for i, (cell, w) in enumerate(zip(r, widths))
+            )
+        )
+    lines.insert(1, "-" * len(lines[0]))
+    return "\n".join(lines)
+
+
+def table_csv(rows: Sequence[TableRow]) -> str:
+    """``config`` + :data:`METRIC_COLUMNS` (MR as a fraction), six decimals."""
+    lines = [",".join(["config", *METRIC_COLUMNS])]
+    for c, m in rows:
+        lines.append(",".join([c.name, *(f"{m[col]:.6f}" for col in METRIC_COLUMNS)]))
+    return "\n".join(lines) + "\n"
+
+
+def table_markdown(rows: Sequence[TableRow], scenes: int, counted: int) -> str:
+    """Table I as Markdown, with the scene count."""
+    head = "| " + " | ".join(_HEADER) + " |"
+    rule = "|" + "|".join(["---"] + [":-:"] * 3 + ["--:"] * len(METRIC_COLUMNS)) + "|"
+    body = ["| " + " | ".join(r) + " |" for r in _display_rows(rows)]
+    note = (
+        f"{counted} of {scenes} scenes evaluated (AOIs with all 30 future steps observed); "
+        "@K: the K most probable modes; beta 1; MR: minFDE > 2 m."
+    )
+    return "\n".join([head, rule, *body, "", note]) + "\n"
+
+
+def _eval_json(
+    args: argparse.Namespace, configs: Sequence[EvalConfig], scenes: int, counted: int
+) -> str:
+    """What was evaluated (no timestamps, so equal inputs give equal files)."""
+
+    def path(p: Optional[Path]) -> Optional[str]:
+        return None if p is None else os.fspath(p)
+
+    info = {
+        "model": path(args.model),
+        "baseline": path(args.baseline),
+        "data": path(args.data),
+        "maps": path(args.maps),
+        "synthetic": args.synthetic,
+        "generator_seed": args.generator_seed if args.synthetic is not None else None,
+        "seed": args.seed,
+        "epoch": 0,
+        "scenes": scenes,
+        "scenes_counted": counted,
+        "configs": {
+            c.name: {
+                "theta_gt": c.theta_gt,
+                "theta_type": c.theta_type,
+                "theta_aoi": c.theta_aoi,
+                "beta": c.beta,
+                "model": "baseline" if c.baseline else "model",
+            }
+            for c in configs
+        },
+    }
+    return json.dumps(info, indent=2) + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluates, writes every output and prints the table; raises on bad inputs."""
+    from tqdm import tqdm
+
+    from .scene_plot import aoi_best_prediction, plot_scene
+    from .sweeps import (
+        run_beta_sweep,
+        run_theta_sweep,
+        sweep_configs,
+        write_beta_sweep,
+        write_theta_sweep,
+    )
+
+    source = DataSource(args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes)
+    source.check()
+    models = {"model": _load(args.model)}
+    if args.baseline is not None:
+        models["baseline"] = _load(args.baseline)
+    import torch
+
+    threads = args.threads or _default_threads()
+    torch.set_num_threads(threads)
+    torch.manual_seed(args.seed)
+
+    plain_ds = source.dataset(TABLE_CONFIGS[0], args.seed)
+    indices = source.indices(plain_ds)
+    table: List[Tuple[str, EvalConfig]] = [("model", c) for c in TABLE_CONFIGS]
+    if args.baseline is not None:
+        table.insert(0, ("baseline", BASELINE_CONFIG))
+    configs = table + ([] if args.no_sweeps else [("model", c) for c in sweep_configs()])
+    distinct = {(who, c.data_key) for who, c in configs}
+    n_batches = len(batches_of(indices, args.batch_size))
+    cache: Dict[Tuple[str, tuple], ConfigResult] = {}
+
+    with tqdm(total=len(distinct) * n_batches, unit="batch", desc="evaluate") as bar:
+
+        def evaluate(c: EvalConfig, who: str = "model") -> ConfigResult:
+            key = (who, c.data_key)
+            if key not in cache:
+                bar.set_postfix_str(c.name)
+                cache[key] = evaluate_config(
+                    models[who],
+                    source,
+                    c,
+                    seed=args.seed,
+                    batch_size=args.batch_size,
+                    threads=threads,
+                    progress=bar,
+                )
+            return cache[key]
+
+        results = [(c, evaluate(c, who)) for who, c in table]
+        plain = evaluate(TABLE_CONFIGS[0])  # config I: no cooperative information
+        counted = plain.counted
+        if counted == 0:
+            where = args.data if args.data is not None else f"{args.synthetic} synthetic scenes"
+            raise ValueError(f"{where}: no scene has an AOI with all 30 future steps observed")
+        rows = [(c, r.metrics()) for c, r in results]
+        out: Path = args.out
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / "table.csv", table_csv(rows))
+        write_text_atomic(out / "table.md", table_markdown(rows, len(indices), counted))
+        write_text_atomic(
+            out / "eval.json", _eval_json(args, [c for c, _ in results], len(indices), counted)
+        )
+
+        if not args.no_sweeps:
+            write_theta_sweep(out, run_theta_sweep(evaluate))
+            write_beta_sweep(out, run_beta_sweep(evaluate), reference=plain.metrics())
+
+    plotted = []
+    if args.plot_scenes:
+        coop_config = config_by_name(args.plot_config)
+        coop_ds = source.dataset(coop_config, args.seed)
+        index_of = {Path(p).stem: i for i, p in enumerate(plain_ds.scene_paths)}
+        for name in plain.scene_names[: args.plot_scenes]:
+            i = index_of[name]
+            coop_sample = coop_ds.batch([i], threads)
+            coop = aoi_best_prediction(models["model"], coop_sample)
+            no_coop = aoi_best_prediction(models["model"], plain_ds.batch([i], threads))
+            plot_scene(out / f"scene_{name}.png", coop_sample, coop, no_coop, coop_config.name)
+            plotted.append(name)
+
+    print(format_table(rows))
+    print(
+        f"{counted} of {len(indices)} scenes evaluated (AOIs with a complete future); "
+        f"outputs in {out}" + (f"; scene plots: {', '.join(plotted)}" if plotted else "")
+    )
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The command line; returns the exit status (1 with one line naming the path on a missing
+    or unreadable input)."""
+    args = parse_args(argv)
+    try:
+        return run(args)
+    except (FileNotFoundError, ValueError, OSError) as e:
+        msg = " ".join(str(e).split())
+        print(f"error: {msg}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
