@@ -12,6 +12,7 @@ from .data import ArgoverseDataset, SyntheticDataset
 
 __all__ = [
     "BETA_SWEEP",
+    "METRIC_COLUMNS",
     "DataSource",
     "EvalConfig",
     "TABLE_CONFIGS",
@@ -21,6 +22,18 @@ __all__ = [
     "config_by_name",
     "theta_sweep_configs",
 ]
+
+
+#: The metric columns of table.csv, in order.
+METRIC_COLUMNS: Tuple[str, ...] = (
+    "minADE@6",
+    "minFDE@6",
+    "MR@6",
+    "brier-minFDE@6",
+    "minADE@1",
+    "minFDE@1",
+    "MR@1",
+)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from .data import to_torch
-from .eval_configs import DataSource, EvalConfig
+from .eval_configs import METRIC_COLUMNS, DataSource, EvalConfig
 from .metrics import AoiErrors, aoi_errors, summarise
 from .nn.model import CoopTrajNet
 
@@ -18,17 +18,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from tqdm import tqdm
 
 __all__ = ["METRIC_COLUMNS", "ConfigResult", "evaluate_config", "batches_of"]
-
-#: The metric columns of table.csv, in order.
-METRIC_COLUMNS: tuple = (
-    "minADE@6",
-    "minFDE@6",
-    "MR@6",
-    "brier-minFDE@6",
-    "minADE@1",
-    "minFDE@1",
-    "MR@1",
-)
 
 
 @dataclass

@@ -16,17 +16,20 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
 from .atomic_io import write_text_atomic
 from .eval_configs import (
     BASELINE_CONFIG,
+    METRIC_COLUMNS,
     TABLE_CONFIGS,
     DataSource,
     EvalConfig,
     config_by_name,
 )
-from .eval_run import METRIC_COLUMNS, ConfigResult, batches_of, evaluate_config
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .eval_run import ConfigResult
 
 __all__ = ["main", "format_table", "table_csv", "table_markdown"]
 
@@ -201,8 +204,19 @@ def _eval_json(
 
 def run(args: argparse.Namespace) -> int:
     """Evaluates, writes every output and prints the table; raises on bad inputs."""
+    source = DataSource(args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes)
+    source.check()
+    for path in (args.model, args.baseline):  # every input is checked before torch loads
+        if path is not None and not path.exists():
+            raise FileNotFoundError(f"{path}: no such model file or export folder")
+    models = {"model": _load(args.model)}
+    if args.baseline is not None:
+        models["baseline"] = _load(args.baseline)
+
+    import torch
     from tqdm import tqdm
 
+    from .eval_run import batches_of, evaluate_config
     from .scene_plot import aoi_best_prediction, plot_scene
     from .sweeps import (
         run_beta_sweep,
@@ -211,13 +225,6 @@ def run(args: argparse.Namespace) -> int:
         write_beta_sweep,
         write_theta_sweep,
     )
-
-    source = DataSource(args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes)
-    source.check()
-    models = {"model": _load(args.model)}
-    if args.baseline is not None:
-        models["baseline"] = _load(args.baseline)
-    import torch
 
     threads = args.threads or _default_threads()
     torch.set_num_threads(threads)
@@ -231,11 +238,11 @@ def run(args: argparse.Namespace) -> int:
     configs = table + ([] if args.no_sweeps else [("model", c) for c in sweep_configs()])
     distinct = {(who, c.data_key) for who, c in configs}
     n_batches = len(batches_of(indices, args.batch_size))
-    cache: Dict[Tuple[str, tuple], ConfigResult] = {}
+    cache: Dict[Tuple[str, tuple], "ConfigResult"] = {}
 
     with tqdm(total=len(distinct) * n_batches, unit="batch", desc="evaluate") as bar:
 
-        def evaluate(c: EvalConfig, who: str = "model") -> ConfigResult:
+        def evaluate(c: EvalConfig, who: str = "model") -> "ConfigResult":
             key = (who, c.data_key)
             if key not in cache:
                 bar.set_postfix_str(c.name)

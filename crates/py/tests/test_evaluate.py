@@ -1,0 +1,202 @@
+"""``python -m cooptraj.evaluate`` on the five fixture scenes with a tiny random checkpoint.
+Truths: the Table I metrics of configs I and VI against a brute-force NumPy loop over the six
+modes (independent of cooptraj.metrics); the exact column and row layout of the outputs; byte
+equality of two runs; the sweep grids of SPEC 7 counted by hand."""
+
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Dict, List
+
+import cooptraj
+import numpy as np
+import pytest
+import torch
+from conftest import MAPS, REPO, SCENES
+from cooptraj.checkpoint import load_model, save_checkpoint
+from cooptraj.evaluate import main
+from cooptraj.nn import CoopTrajNet, config_from_preset
+
+COLUMNS = [
+    "config",
+    "minADE@6",
+    "minFDE@6",
+    "MR@6",
+    "brier-minFDE@6",
+    "minADE@1",
+    "minFDE@1",
+    "MR@1",
+]
+CONFIGS = ["I", "II", "III", "IV", "V", "VI"]
+#: (theta_gt, theta_type, theta_aoi) of SPEC 7.
+SETTINGS = {"I": (0.0, 0.0, False), "VI": (1.0, 1.0, True)}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    torch.manual_seed(7)
+    cfg = config_from_preset("tiny")
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    save_checkpoint(path, {"model_config": cfg.to_dict(), "model": CoopTrajNet(cfg).state_dict()})
+    return path
+
+
+def _args(ckpt: Path, out: Path, *extra: str) -> List[str]:
+    return [str(ckpt), "--data", str(SCENES), "--maps", str(MAPS), "--out", str(out), *extra]
+
+
+@pytest.fixture(scope="module")
+def table_run(ckpt: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Baseline + I-VI on the five scenes, no sweeps, two scene plots."""
+    out = tmp_path_factory.mktemp("table")
+    args = _args(ckpt, out, "--baseline", str(ckpt), "--no-sweeps", "--plot-scenes", "2")
+    assert main(args) == 0
+    return out
+
+
+def _read_csv(path: Path) -> List[Dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_table_has_the_exact_columns_and_rows(table_run: Path) -> None:
+    text = (table_run / "table.csv").read_text()
+    assert text.splitlines()[0].split(",") == COLUMNS
+    rows = _read_csv(table_run / "table.csv")
+    assert [r["config"] for r in rows] == ["Baseline", *CONFIGS]
+    for r in rows:
+        for col in COLUMNS[1:]:
+            assert math.isfinite(float(r[col])), (r["config"], col)
+        assert 0.0 <= float(r["MR@6"]) <= 1.0 and 0.0 <= float(r["MR@1"]) <= 1.0
+        # Six modes can only do better than the most probable one.
+        assert float(r["minFDE@6"]) <= float(r["minFDE@1"]) + 1e-6
+    # The Baseline row is the same model on config I data here.
+    assert rows[0] == {**rows[1], "config": "Baseline"}
+    md = (table_run / "table.md").read_text()
+    md_rows = [line for line in md.splitlines() if line.startswith("| ")]
+    assert len(md_rows) == 8 and "5 of 5 scenes evaluated" in md  # header + 7 configurations
+    assert not list(table_run.glob("sweep_*")), "--no-sweeps wrote a sweep file"
+
+
+def _brute_force(ckpt: Path, theta_gt: float, theta_type: float, theta_aoi: bool) -> dict:
+    """Table I metrics by a plain loop over scenes and modes in NumPy."""
+    ds = cooptraj.ArgoverseDataset(
+        SCENES,
+        MAPS,
+        mode="eval",
+        seed=0,
+        theta_gt=theta_gt,
+        theta_type=theta_type,
+        theta_aoi=theta_aoi,
+        beta=1.0,
+    )
+    arrays = ds.batch(range(len(ds)))
+    model = load_model(ckpt)[0]
+    with torch.no_grad():
+        pred = model(cooptraj.to_torch(arrays))
+    traj, probs = pred.traj.numpy().astype(np.float64), pred.probs.numpy().astype(np.float64)
+    rows = {k: [] for k in COLUMNS[1:]}
+    for b in range(len(arrays["actor_ptr"]) - 1):
+        a = int(arrays["actor_ptr"][b])  # the AOI is each graph's first actor
+        if not arrays["gt_valid"][a].all():
+            continue
+        gt = arrays["gt_future"][a].astype(np.float64)
+        best, best_fde = -1, math.inf
+        for m in range(traj.shape[1]):
+            fde = math.hypot(*(traj[a, m, -1] - gt[-1]))
+            if fde < best_fde:
+                best, best_fde = m, fde
+        ade = float(np.mean([math.hypot(*(traj[a, best, t] - gt[t])) for t in range(30)]))
+        rows["minADE@6"].append(ade)
+        rows["minFDE@6"].append(best_fde)
+        rows["MR@6"].append(float(best_fde > 2.0))
+        rows["brier-minFDE@6"].append(best_fde + (1.0 - probs[a, best] / probs[a].sum()) ** 2)
+        top = int(np.argmax(probs[a]))
+        fde1 = math.hypot(*(traj[a, top, -1] - gt[-1]))
+        rows["minADE@1"].append(
+            float(np.mean([math.hypot(*(traj[a, top, t] - gt[t])) for t in range(30)]))
+        )
+        rows["minFDE@1"].append(fde1)
+        rows["MR@1"].append(float(fde1 > 2.0))
+    assert len(rows["minFDE@6"]) == 5
+    return {k: float(np.mean(v)) for k, v in rows.items()}
+
+
+@pytest.mark.parametrize("name", ["I", "VI"])
+def test_table_matches_a_brute_force_loop(table_run: Path, ckpt: Path, name: str) -> None:
+    row = next(r for r in _read_csv(table_run / "table.csv") if r["config"] == name)
+    truth = _brute_force(ckpt, *SETTINGS[name])
+    for col, value in truth.items():
+        assert float(row[col]) == pytest.approx(value, rel=1e-5, abs=2e-6), (name, col)
+
+
+def test_a_second_run_writes_identical_bytes(table_run: Path, ckpt: Path, tmp_path: Path) -> None:
+    args = _args(ckpt, tmp_path, "--baseline", str(ckpt), "--no-sweeps", "--plot-scenes", "2")
+    assert main(args) == 0
+    for name in ("table.csv", "table.md"):
+        assert (tmp_path / name).read_bytes() == (table_run / name).read_bytes(), name
+
+
+def test_scene_plots_are_pngs(table_run: Path) -> None:
+    plots = sorted(p.name for p in table_run.glob("scene_*.png"))
+    assert plots == ["scene_1.png", "scene_2645.png"]  # the first two scenes by file name
+    for p in plots:
+        data = (table_run / p).read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) > 10_000
+    assert not list(table_run.glob(".*tmp*")), "a temporary file was left behind"
+
+
+def test_sweeps_cover_the_spec_grids(ckpt: Path, tmp_path: Path) -> None:
+    assert main(_args(ckpt, tmp_path, "--max-scenes", "2", "--plot-scenes", "0")) == 0
+    theta = _read_csv(tmp_path / "sweep_theta.csv")
+    assert list(theta[0]) == ["theta_type", "theta_gt", "minADE@6", "minFDE@6", "MR@6"]
+    grid = [f"{i / 10:.1f}" for i in range(11)]
+    for t in ("0.0", "1.0"):
+        assert [r["theta_gt"] for r in theta if r["theta_type"] == t] == grid
+    assert len(theta) == 22
+    beta = _read_csv(tmp_path / "sweep_beta.csv")
+    assert list(beta[0]) == ["beta", "minADE@6", "minFDE@6", "MR@6"]
+    assert [r["beta"] for r in beta] == [f"{i / 10:.1f}" for i in range(1, 21)]
+    for r in theta + beta:
+        assert math.isfinite(float(r["minFDE@6"])) and math.isfinite(float(r["minADE@6"]))
+    # The sweeps pass through table settings: theta_gt 0 is config I, beta 1 is config IV.
+    table = {r["config"]: r for r in _read_csv(tmp_path / "table.csv")}
+    assert [r["config"] for r in table.values()] == CONFIGS
+    assert theta[0]["minFDE@6"] == table["I"]["minFDE@6"]
+    assert next(r for r in beta if r["beta"] == "1.0")["minFDE@6"] == table["IV"]["minFDE@6"]
+    assert "2 of 2 scenes evaluated" in (tmp_path / "table.md").read_text()
+    for name in ("sweep_theta.png", "sweep_beta.png"):
+        assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC
+    assert not list(tmp_path.glob("scene_*.png"))
+
+
+def test_missing_inputs_exit_1_naming_the_path(
+    ckpt: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "no-such-model.pt"
+    assert main(_args(missing, tmp_path / "out")) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(missing) in err
+    no_data = tmp_path / "no-such-data"
+    args = [str(ckpt), "--data", str(no_data), "--maps", str(MAPS), "--out", str(tmp_path / "o")]
+    assert main(args) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(no_data) in err
+    assert not (tmp_path / "out").exists() and not (tmp_path / "o").exists()
+
+
+def test_the_module_runs_as_a_program(tmp_path: Path) -> None:
+    missing = tmp_path / "absent.pt"
+    cmd = [sys.executable, "-m", "cooptraj.evaluate", str(missing), "--synthetic", "2"]
+    proc = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "out")], capture_output=True, text=True, cwd=REPO
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        f"error: {missing}: no such model file or export folder"
+    ]
