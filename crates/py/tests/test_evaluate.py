@@ -47,7 +47,9 @@ def ckpt(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _args(ckpt: Path, out: Path, *extra: str) -> List[str]:
-    return [str(ckpt), "--data", str(SCENES), "--maps", str(MAPS), "--out", str(out), *extra]
+    # One torch thread: on a shared 2-core machine more threads only spin.
+    data = ["--data", str(SCENES), "--maps", str(MAPS), "--threads", "1"]
+    return [str(ckpt), *data, "--out", str(out), *extra]
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple
 
 from .atomic_io import write_text_atomic
 from .eval_configs import (
@@ -214,6 +214,20 @@ def run(args: argparse.Namespace) -> int:
         models["baseline"] = _load(args.baseline)
 
     import torch
+
+    threads = args.threads or _default_threads()
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)  # restored after, for callers in the same process
+    try:
+        return _run_loaded(args, source, models, threads)
+    finally:
+        torch.set_num_threads(previous)
+
+
+def _run_loaded(
+    args: argparse.Namespace, source: DataSource, models: Dict[str, Any], threads: int
+) -> int:
+    """Evaluates the loaded ``models``: the table, the sweeps, the scene plots."""
     from tqdm import tqdm
 
     from .eval_run import batches_of, evaluate_config
@@ -225,10 +239,6 @@ def run(args: argparse.Namespace) -> int:
         write_beta_sweep,
         write_theta_sweep,
     )
-
-    threads = args.threads or _default_threads()
-    torch.set_num_threads(threads)
-    torch.manual_seed(args.seed)
 
     plain_ds = source.dataset(TABLE_CONFIGS[0], args.seed)
     indices = source.indices(plain_ds)
