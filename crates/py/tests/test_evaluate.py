@@ -202,3 +202,28 @@ def test_the_module_runs_as_a_program(tmp_path: Path) -> None:
     assert proc.stderr.strip().splitlines() == [
         f"error: {missing}: no such model file or export folder"
     ]
+
+
+def test_an_unreadable_checkpoint_exits_1_naming_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "garbage.pt"
+    bad.write_bytes(b"not a checkpoint")
+    assert main(_args(bad, tmp_path / "out", "--no-sweeps")) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {bad}: ")
+
+
+def test_synthetic_scenes(
+    ckpt: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "out"
+    args = [str(ckpt), "--synthetic", "3", "--generator-seed", "1", "--threads", "1"]
+    assert main([*args, "--out", str(out), "--no-sweeps", "--plot-scenes", "1"]) == 0
+    rows = _read_csv(out / "table.csv")
+    assert [r["config"] for r in rows] == CONFIGS
+    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:])
+    assert len(list(out.glob("scene_*.png"))) == 1
+    printed = capsys.readouterr().out
+    assert "VI " in printed and "of 3 scenes evaluated" in printed

@@ -16,7 +16,7 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
 from .atomic_io import write_text_atomic
 from .eval_configs import (
@@ -30,6 +30,7 @@ from .eval_configs import (
 
 if TYPE_CHECKING:  # pragma: no cover
     from .eval_run import ConfigResult
+    from .nn.model import CoopTrajNet
 
 __all__ = ["main", "format_table", "table_csv", "table_markdown"]
 
@@ -94,9 +95,14 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     return args
 
 
-def _load(path: Path):  # noqa: ANN202 - CoopTrajNet, imported with torch
+def _check_model_path(path: Path) -> None:
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such model file or export folder")
+
+
+def _load(path: Path) -> "CoopTrajNet":
+    """The model at ``path`` (torch is imported here); any failure names the path."""
+    _check_model_path(path)
     from .model_io import load_model
 
     try:
@@ -207,8 +213,8 @@ def run(args: argparse.Namespace) -> int:
     source = DataSource(args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes)
     source.check()
     for path in (args.model, args.baseline):  # every input is checked before torch loads
-        if path is not None and not path.exists():
-            raise FileNotFoundError(f"{path}: no such model file or export folder")
+        if path is not None:
+            _check_model_path(path)
     models = {"model": _load(args.model)}
     if args.baseline is not None:
         models["baseline"] = _load(args.baseline)
@@ -225,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_loaded(
-    args: argparse.Namespace, source: DataSource, models: Dict[str, Any], threads: int
+    args: argparse.Namespace, source: DataSource, models: Dict[str, "CoopTrajNet"], threads: int
 ) -> int:
     """Evaluates the loaded ``models``: the table, the sweeps, the scene plots."""
     from tqdm import tqdm

@@ -4,11 +4,14 @@ and against beta with the AOI's path (Fig. 4), as CSV files and PNG plots."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from .atomic_io import save_figure_atomic, write_text_atomic
 from .eval_configs import EvalConfig, beta_sweep_configs, theta_sweep_configs
 from .eval_run import ConfigResult
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
 
 __all__ = [
     "SWEEP_METRICS",
@@ -59,7 +62,8 @@ def _csv(rows: Sequence[Dict[str, float]], keys: Sequence[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _figure():  # noqa: ANN202 - matplotlib types
+def _figure() -> Tuple[Any, "Figure", Any]:
+    """pyplot (on the Agg backend), a figure and its two axes side by side."""
     import matplotlib
 
     matplotlib.use("Agg")
