@@ -1,0 +1,179 @@
+"""The trainer's data: the scene folders (real or synthetic), the fixed seeded train/validation
+split, the epoch plan (a seeded permutation, sharded over ranks) and the loaders that build it.
+
+The plan of epoch ``e`` is ``permutation(seed, e)`` of the training scenes, cut into global
+batches of ``batch_size`` (a last partial batch is dropped); rank ``r`` of ``world`` takes
+positions ``r::world`` of each global batch. So every rank computes the same order, the ranks'
+shares of an epoch are disjoint and together the single-process epoch, and the cooperative
+draws of a scene depend only on ``(seed, epoch, scene)`` as in one process."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Dict, Iterator, List, Optional, Sequence
+
+import numpy as np
+
+from .data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torch, to_torch
+
+__all__ = [
+    "DataError",
+    "SceneFolder",
+    "epoch_batches",
+    "epoch_order",
+    "iterate_batches",
+    "split_scenes",
+    "to_device",
+]
+
+# Stream tags for the seeded generators (the epoch order uses (seed, epoch) as BatchLoader does).
+_SPLIT_STREAM = 0x5B17
+_SUBSET_STREAM = 0x5AB5
+
+
+class DataError(ValueError):
+    """A data argument the trainer cannot use (a missing folder, too few scenes...)."""
+
+
+@dataclass(frozen=True)
+class SceneFolder:
+    """A folder of scene CSVs and its map folder."""
+
+    scenes: str
+    maps: str
+
+    @classmethod
+    def from_args(
+        cls,
+        data: Optional[str],
+        maps: Optional[str],
+        synthetic: Optional[int],
+        generator_seed: int,
+        flag: str,
+    ) -> "SceneFolder":
+        """``--data DIR --maps DIR`` or ``--synthetic N --generator-seed S`` (``flag`` is the
+        prefix used in messages: ``--`` or ``--val-``)."""
+        if data is not None and synthetic is not None:
+            raise DataError(f"give {flag}data or {flag}synthetic, not both")
+        if synthetic is not None:
+            if synthetic < 1:
+                raise DataError(f"{flag}synthetic must be >= 1, got {synthetic}")
+            root = SyntheticDataset(scenes=synthetic, generator_seed=generator_seed).root
+            return cls(os.fspath(root / "forecasting"), os.fspath(root / "map_files"))
+        if data is None:
+            raise DataError(f"no data: give {flag}data DIR {flag}maps DIR or {flag}synthetic N")
+        if maps is None:
+            raise DataError(f"{flag}data needs {flag}maps DIR (the vector map folder)")
+        for name, path in ((f"{flag}data", data), (f"{flag}maps", maps)):
+            if not os.path.isdir(path):
+                raise DataError(f"{name} {path}: no such folder")
+        return cls(os.fspath(data), os.fspath(maps))
+
+    def dataset(self, **kwargs: Any) -> ArgoverseDataset:
+        return ArgoverseDataset(self.scenes, self.maps, **kwargs)
+
+
+def split_scenes(n: int, fraction: float, seed: int) -> tuple[List[int], List[int]]:
+    """A fixed split of ``n`` scenes seeded by ``seed``: (training, validation) index lists,
+    disjoint, each sorted; ``round(fraction * n)`` (at least 1) scenes validate."""
+    if not 0.0 < fraction < 1.0:
+        raise DataError(f"--val-split must lie in (0, 1), got {fraction}")
+    k = max(1, int(round(fraction * n)))
+    if k >= n:
+        raise DataError(f"--val-split {fraction} leaves no training scene out of {n}")
+    perm = np.random.default_rng([seed, _SPLIT_STREAM]).permutation(n)
+    return sorted(perm[k:].tolist()), sorted(perm[:k].tolist())
+
+
+def fixed_subset(indices: Sequence[int], size: Optional[int], seed: int) -> List[int]:
+    """``size`` of ``indices`` chosen by a seeded permutation (all when ``size`` is None or
+    larger), sorted."""
+    if size is None or size >= len(indices):
+        return sorted(indices)
+    perm = np.random.default_rng([seed, _SUBSET_STREAM]).permutation(len(indices))
+    return sorted(int(indices[p]) for p in perm[:size])
+
+
+def epoch_order(indices: Sequence[int], seed: int, epoch: int) -> List[int]:
+    """The scenes of epoch ``epoch`` in training order: a permutation seeded by (seed, epoch)."""
+    perm = np.random.default_rng([seed, epoch]).permutation(len(indices))
+    return [int(indices[p]) for p in perm]
+
+
+def epoch_batches(
+    indices: Sequence[int], seed: int, epoch: int, batch_size: int, rank: int = 0, world: int = 1
+) -> List[List[int]]:
+    """This rank's batches of the epoch: global batch ``b`` is positions ``b*B .. (b+1)*B`` of
+    :func:`epoch_order` (the last partial one dropped) and rank ``r`` takes its positions
+    ``r::world``."""
+    order = epoch_order(indices, seed, epoch)
+    n = len(order) // batch_size
+    return [order[b * batch_size : (b + 1) * batch_size][rank::world] for b in range(n)]
+
+
+def to_device(batch: Dict[str, Any], device: str) -> Dict[str, Any]:
+    if device == "cpu":
+        return batch
+    return {k: v.to(device, non_blocking=True) if hasattr(v, "to") else v for k, v in batch.items()}
+
+
+class _PlannedLoader(BatchLoader):
+    """BatchLoader's background-thread prefetching over a given list of index batches."""
+
+    def __init__(
+        self, dataset: ArgoverseDataset, batches: List[List[int]], threads: Optional[int]
+    ) -> None:
+        super().__init__(dataset, max([len(b) for b in batches] or [1]), shuffle=False)
+        self.threads = threads
+        self._batches = batches
+
+    def __len__(self) -> int:
+        return len(self._batches)
+
+    def batch_indices(self) -> List[List[int]]:
+        return self._batches
+
+
+def iterate_batches(
+    dataset: ArgoverseDataset,
+    batches: List[List[int]],
+    *,
+    workers: int,
+    threads: Optional[int],
+    device: str,
+) -> Iterator[Dict[str, Any]]:
+    """Torch batches of ``batches`` in order, from the dataset's current epoch: built in Rust
+    in a background thread (``workers`` 0), or by ``workers`` DataLoader processes with
+    :func:`collate_torch`. The caller sets the epoch before and closes the iterator after."""
+    if not batches:
+        return
+    if workers == 0:
+        it: Iterator[Dict[str, Any]] = iter(_PlannedLoader(dataset, batches, threads))
+    else:
+        from torch.utils.data import DataLoader
+
+        loader = DataLoader(
+            dataset,  # type: ignore[arg-type]
+            batch_sampler=batches,
+            num_workers=workers,
+            collate_fn=collate_torch,
+            pin_memory=device == "cuda",
+        )
+        it = iter(loader)
+    try:
+        for batch in it:
+            yield to_device(batch, device)
+    finally:
+        close = getattr(it, "close", None)
+        if close is not None:
+            close()
+        del it
+
+
+def eval_batches(
+    dataset: ArgoverseDataset, indices: Sequence[int], batch_size: int, threads: Optional[int]
+) -> Iterator[Dict[str, Any]]:
+    """Torch batches of ``indices`` in order (for validation; built on the calling thread)."""
+    for i in range(0, len(indices), batch_size):
+        yield to_torch(dataset.batch(list(indices[i : i + batch_size]), threads))

@@ -1,0 +1,93 @@
+"""Validation during training: K=6 minADE / minFDE / MR of the AOI at the paper's
+configurations I (theta 0), III (theta_gt 1, theta_type 1), IV (theta_AOI) and VI (theta_gt 1,
+theta_type 1, theta_AOI), all with beta 1, on one fixed subset of validation scenes, and the
+gaps III - I and VI - IV of K=6 minFDE (what the cooperative information buys).
+
+Every configuration is an eval-mode dataset with its own fixed seed, so a validation pass gives
+the same graphs whatever the step; the model runs in eval mode under ``torch.no_grad``. With
+several ranks each evaluates its share ``r::world`` of the subset and the sums are reduced."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Mapping, Optional, Sequence
+
+import torch
+
+from .ddp import Dist, sum_over_ranks
+from .metrics import aoi_errors
+from .nn.model import CoopTrajNet
+from .train_data import SceneFolder, eval_batches, to_device
+
+__all__ = ["VAL_CONFIGS", "Validator", "validation_columns"]
+
+#: The paper's table configurations validated: (theta_gt, theta_type, theta_aoi, seed).
+VAL_CONFIGS: Dict[str, Dict[str, object]] = {
+    "I": dict(theta_gt=0.0, theta_type=0.0, theta_aoi=False, seed=1001),
+    "III": dict(theta_gt=1.0, theta_type=1.0, theta_aoi=False, seed=1003),
+    "IV": dict(theta_gt=0.0, theta_type=0.0, theta_aoi=True, seed=1004),
+    "VI": dict(theta_gt=1.0, theta_type=1.0, theta_aoi=True, seed=1006),
+}
+#: The gaps logged: (name, configuration, minus configuration), of K=6 minFDE.
+GAPS = (("gap_III_I_minFDE6", "III", "I"), ("gap_VI_IV_minFDE6", "VI", "IV"))
+K = 6
+_METRICS = ("minADE6", "minFDE6", "MR6")
+
+
+def validation_columns() -> List[str]:
+    """The log columns a validation pass fills, in order."""
+    cols = [f"val_{c}_{m}" for c in VAL_CONFIGS for m in _METRICS]
+    return cols + [g[0] for g in GAPS]
+
+
+@dataclass
+class Validator:
+    """Evaluates a model on ``indices`` of ``folder`` at :data:`VAL_CONFIGS`."""
+
+    folder: SceneFolder
+    indices: Sequence[int]
+    batch_size: int
+    threads: Optional[int]
+    device: str
+    dist: Dist
+
+    def __post_init__(self) -> None:
+        self.datasets = {
+            name: self.folder.dataset(mode="eval", beta=1.0, **cfg)  # type: ignore[arg-type]
+            for name, cfg in VAL_CONFIGS.items()
+        }
+        self.datasets["I"].load_maps()
+
+    def __call__(self, model: CoopTrajNet) -> Dict[str, float]:
+        was_training = model.training
+        model.eval()
+        share = list(self.indices)[self.dist.rank :: self.dist.world]
+        out: Dict[str, float] = {}
+        try:
+            with torch.no_grad():
+                for name, ds in self.datasets.items():
+                    out.update(self._one(model, name, ds, share))
+        finally:
+            model.train(was_training)
+        for gap, a, b in GAPS:
+            out[gap] = out[f"val_{a}_minFDE6"] - out[f"val_{b}_minFDE6"]
+        return out
+
+    def _one(self, model: CoopTrajNet, name: str, ds: object, share: List[int]) -> Mapping:
+        # sums of ade, fde, miss and the number of AOIs, in f64
+        sums = torch.zeros(4, dtype=torch.float64, device=self.device)
+        for batch in eval_batches(ds, share, self.batch_size, self.threads):  # type: ignore
+            batch = to_device(batch, self.device)
+            e = aoi_errors(model(batch), batch, K)
+            sums += torch.stack(
+                [
+                    e.ade.sum(),
+                    e.fde.sum(),
+                    e.miss.sum(),
+                    torch.tensor(float(e.ade.numel()), device=e.ade.device),
+                ]
+            ).to(sums)
+        sums = sum_over_ranks(sums, self.dist).cpu()
+        n = float(sums[3])
+        mean = (sums[:3] / n).tolist() if n > 0 else [float("nan")] * 3
+        return {f"val_{name}_{m}": v for m, v in zip(_METRICS, mean)}

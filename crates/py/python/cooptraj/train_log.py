@@ -1,0 +1,107 @@
+"""The trainer's log: a CSV row per step (validation metrics on the steps that validated),
+appended and flushed as training goes, and a PNG of the loss and validation curves against
+samples seen, rewritten atomically (temporary file + ``os.replace``)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+from .train_eval import GAPS, VAL_CONFIGS
+
+__all__ = ["LOG_COLUMNS", "RunLog"]
+
+#: The columns every row has; validation columns follow them.
+LOG_COLUMNS = ["step", "epoch", "samples_seen", "loss", "pos", "cls", "lr", "samples_per_s"]
+
+
+def _num(value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
+class RunLog:
+    """``log.csv`` and ``curves.png`` in ``out``. When resuming at ``resume_step``, the rows of
+    the old log up to that step are kept (later ones, written after the checkpoint by a run that
+    then stopped, are dropped), so the log reads as one run."""
+
+    def __init__(
+        self, out: Path, val_columns: Sequence[str], resume_step: Optional[int] = None
+    ) -> None:
+        self.csv_path, self.png_path = out / "log.csv", out / "curves.png"
+        self.columns = LOG_COLUMNS + list(val_columns)
+        self.rows: List[Dict[str, str]] = []
+        if resume_step is not None and self.csv_path.is_file():
+            with open(self.csv_path, newline="") as f:
+                self.rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
+        tmp = self.csv_path.with_name(f".{self.csv_path.name}.tmp-{os.getpid()}")
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, self.columns, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(self.rows)
+        os.replace(tmp, self.csv_path)
+        self._file = open(self.csv_path, "a", newline="")
+        self._writer = csv.DictWriter(self._file, self.columns, extrasaction="ignore")
+
+    def write(self, values: Dict[str, object]) -> None:
+        row = {k: ("" if values.get(k) is None else _fmt(values[k])) for k in self.columns}
+        self.rows.append(row)
+        self._writer.writerow(row)
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def plot(self) -> None:
+        """Rewrites ``curves.png``: training loss, validation K=6 minFDE per configuration, and
+        the gaps III - I and VI - IV, each against samples seen."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        seen = [_num(r["samples_seen"]) for r in self.rows]
+        loss = [_num(r["loss"]) for r in self.rows]
+        fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
+        ax = axes[0]
+        ax.plot(seen, loss, lw=0.5, alpha=0.35, color="C0", label="loss")
+        window = max(1, len(loss) // 50)
+        if window > 1:
+            smooth = [
+                sum(loss[max(0, i - window + 1) : i + 1])
+                / len(loss[max(0, i - window + 1) : i + 1])
+                for i in range(len(loss))
+            ]
+            ax.plot(seen, smooth, color="C0", label=f"loss (mean of {window})")
+        ax.set(xlabel="samples seen", ylabel="training loss (pos + cls)", title="training loss")
+        ax.legend()
+        val = [r for r in self.rows if r.get("val_I_minFDE6")]
+        vseen = [_num(r["samples_seen"]) for r in val]
+        for i, name in enumerate(VAL_CONFIGS):
+            axes[1].plot(
+                vseen, [_num(r[f"val_{name}_minFDE6"]) for r in val], "o-", ms=3, label=name
+            )
+        axes[1].set(xlabel="samples seen", ylabel="minFDE (K=6), m", title="validation minFDE")
+        for gap, a, b in GAPS:
+            axes[2].plot(vseen, [_num(r[gap]) for r in val], "o-", ms=3, label=f"{a} - {b}")
+        axes[2].axhline(0.0, color="grey", lw=0.5)
+        axes[2].set(xlabel="samples seen", ylabel="minFDE gap (K=6), m", title="cooperative gain")
+        for ax in axes[1:]:
+            if val:
+                ax.legend()
+        fig.tight_layout()
+        tmp = self.png_path.with_name(f".{self.png_path.name}.tmp-{os.getpid()}")
+        fig.savefig(tmp, format="png", dpi=100)
+        plt.close(fig)
+        os.replace(tmp, self.png_path)
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
