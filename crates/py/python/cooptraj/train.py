@@ -85,7 +85,9 @@ def _parser() -> argparse.ArgumentParser:
     m = p.add_argument_group("model")
     m.add_argument("--preset", choices=sorted(PRESETS), help=f"model size (default {D['preset']})")
     m.add_argument("--config", metavar="FILE", help="ModelConfig JSON (instead of --preset)")
-    m.add_argument("--baseline", action="store_true", help="the paper's Baseline model")
+    m.add_argument(
+        "--baseline", action="store_true", default=None, help="the paper's Baseline model"
+    )
     o = p.add_argument_group("optimisation")
     o.add_argument("--steps", type=int, help=f"iterations (default {D['steps']})")
     o.add_argument("--batch-size", type=int, help=f"global batch (default {D['batch_size']})")

@@ -1,0 +1,191 @@
+"""The trainer (python -m cooptraj.train): a short run learns, a resumed run is bit-identical to
+an uninterrupted one, two DDP ranks agree and see each sample of an epoch once, and bad input
+fails before training with a message naming the path or key."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Dict, List
+
+import pytest
+import torch
+from conftest import MAPS, SCENES
+from cooptraj.checkpoint import CheckpointError, load_checkpoint
+from cooptraj.train import TrainSetupError, main, run
+from cooptraj.train_data import epoch_batches, split_scenes
+
+PY_SRC = Path(__file__).resolve().parents[1] / "python"
+FIXTURE_DATA = ["--data", str(SCENES), "--maps", str(MAPS)]
+
+
+def _tiny(out: Path, *extra: str) -> List[str]:
+    return ["--preset", "tiny", *FIXTURE_DATA, "--out", str(out), "--threads", "1",
+            "--no-progress", *extra]  # fmt: skip
+
+
+def _rows(out: Path) -> List[Dict[str, str]]:
+    with open(out / "log.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _assert_same_weights(a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_short_run_learns_and_logs(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    argv = _tiny(out, "--batch-size", "4", "--steps", "50", "--lr", "3e-3")
+    argv += ["--val-data", str(SCENES), "--val-scenes", "3", "--val-every", "25"]
+    result = run(argv)
+    first, last = sum(result.losses[:10]) / 10, sum(result.losses[-10:]) / 10
+    assert last < first, (first, last)
+    rows = _rows(out)
+    assert [int(r["step"]) for r in rows] == list(range(1, 51))
+    assert int(rows[-1]["samples_seen"]) == 200
+    validated = [r for r in rows if r["val_I_minFDE6"]]
+    assert [int(r["step"]) for r in validated] == [25, 50]
+    for r in validated:
+        gap = float(r["val_III_minFDE6"]) - float(r["val_I_minFDE6"])
+        assert float(r["gap_III_I_minFDE6"]) == pytest.approx(gap, abs=1e-4)
+    assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    state = load_checkpoint(out / "checkpoint.pt")
+    assert state["step"] == 50 and state["samples_seen"] == 200
+    assert state["train_config"]["batch_size"] == 4 and state["model_config"]["d"] == 32
+
+
+def test_resume_is_bit_identical(tmp_path: Path) -> None:
+    # 5 scenes in batches of 2 (2 per epoch): the stop at step 3 falls inside epoch 1.
+    common = ["--batch-size", "2", "--steps", "6", "--val-split", "0.2", "--val-every", "2"]
+    run(_tiny(tmp_path / "straight", *common))
+    run(_tiny(tmp_path / "split", *common, "--stop-at", "3"))
+    half = load_checkpoint(tmp_path / "split" / "checkpoint.pt")
+    assert (half["step"], half["epoch"], half["position"]) == (3, 1, 1)
+    # the rest, taking everything else from the checkpoint
+    run(["--resume", str(tmp_path / "split" / "checkpoint.pt"), "--no-progress"])
+    a = load_checkpoint(tmp_path / "straight" / "checkpoint.pt")
+    b = load_checkpoint(tmp_path / "split" / "checkpoint.pt")
+    assert a["step"] == b["step"] == 6
+    _assert_same_weights(a["model"], b["model"])
+    assert a["scheduler"] == b["scheduler"]
+    for key in ("step", "epoch", "position", "samples_seen"):
+        assert a[key] == b[key], key
+    ra, rb = _rows(tmp_path / "straight"), _rows(tmp_path / "split")
+    assert [r["step"] for r in rb] == [str(s) for s in range(1, 7)]
+    for x, y in zip(ra, rb):
+        for col in ("loss", "lr", "val_I_minFDE6", "gap_VI_IV_minFDE6"):
+            assert x[col] == y[col], (x["step"], col)
+
+
+def test_dataloader_workers_train_the_same(tmp_path: Path) -> None:
+    common = ["--batch-size", "2", "--steps", "3", "--val-every", "0"]
+    run(_tiny(tmp_path / "thread", *common))
+    run(_tiny(tmp_path / "workers", *common, "--workers", "2"))
+    _assert_same_weights(
+        load_checkpoint(tmp_path / "thread" / "checkpoint.pt")["model"],
+        load_checkpoint(tmp_path / "workers" / "checkpoint.pt")["model"],
+    )
+
+
+def test_epoch_plan_shards_disjoint_and_complete() -> None:
+    indices = list(range(3, 20))
+    whole = epoch_batches(indices, 7, 2, 4)
+    shards = [epoch_batches(indices, 7, 2, 4, rank=r, world=2) for r in range(2)]
+    assert len(whole) == 4  # 17 scenes: the last partial batch is dropped
+    for b, batch in enumerate(whole):
+        assert sorted(shards[0][b] + shards[1][b]) == sorted(batch)
+        assert not set(shards[0][b]) & set(shards[1][b])
+    assert epoch_batches(indices, 7, 3, 4) != whole  # a new order every epoch
+    train, val = split_scenes(50, 0.2, 3)
+    assert len(val) == 10 and sorted(train + val) == list(range(50))
+    assert split_scenes(50, 0.2, 3) == (train, val)
+
+
+def test_two_ddp_ranks_agree_and_share_each_epoch(tmp_path: Path) -> None:
+    debug, out = tmp_path / "debug", tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(PY_SRC), COOPTRAJ_CACHE=str(tmp_path / "cache"))
+    env["OMP_NUM_THREADS"] = "1"
+    torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone"]
+    cmd = [*torchrun, "--nproc_per_node", "2", "-m", "cooptraj.train", "--preset", "tiny"]
+    cmd += ["--synthetic", "8", "--generator-seed", "3", "--batch-size", "4", "--steps", "3"]
+    cmd += ["--threads", "1", "--val-synthetic", "4", "--val-every", "3", "--out", str(out)]
+    cmd += ["--debug-dir", str(debug), "--no-progress"]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    w0 = torch.load(debug / "final-rank0.pt")
+    w1 = torch.load(debug / "final-rank1.pt")
+    _assert_same_weights(w0, w1)
+    _assert_same_weights(w0, load_checkpoint(out / "checkpoint.pt")["model"])
+    seen = [
+        [json.loads(line) for line in (debug / f"indices-rank{r}.jsonl").read_text().splitlines()]
+        for r in range(2)
+    ]
+    assert [len(s) for s in seen] == [3, 3]
+    # 8 scenes in global batches of 4: epoch 0 is steps 0-1, epoch 1 starts at step 2
+    epoch0 = [i for s in seen for rec in s if rec["epoch"] == 0 for i in rec["indices"]]
+    assert sorted(epoch0) == list(range(8))
+    for step in range(3):
+        a, b = seen[0][step], seen[1][step]
+        assert len(a["indices"]) == len(b["indices"]) == 2
+        epoch = a["epoch"]
+        plan = epoch_batches(list(range(8)), 0, epoch, 4)[step - 2 * epoch]
+        assert a["indices"] == plan[0::2] and b["indices"] == plan[1::2]
+    rows = _rows(out)
+    assert len(rows) == 3 and int(rows[-1]["samples_seen"]) == 12 and rows[-1]["val_I_MR6"]
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("tiny")
+    run(_tiny(out, "--batch-size", "2", "--steps", "2", "--stop-at", "1", "--val-every", "0"))
+    return out / "checkpoint.pt"
+
+
+def _fails_before_training(tmp_path: Path, argv: List[str], error: type, *needles: str) -> None:
+    out = tmp_path / "never"
+    with pytest.raises(error) as info:
+        run([*argv, "--out", str(out)])
+    for needle in needles:
+        assert needle in str(info.value), (needle, str(info.value))
+    assert not out.exists()
+
+
+def test_bad_input_fails_before_training(
+    tmp_path: Path, tiny_checkpoint: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "no-such-scenes"
+    _fails_before_training(
+        tmp_path, ["--data", str(missing), "--maps", str(MAPS)], ValueError, str(missing)
+    )
+    _fails_before_training(
+        tmp_path, ["--data", str(SCENES), "--maps", str(missing)], ValueError, str(missing)
+    )
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"d": 32, "heads": 2, "head_dim": 16, "widht": 3}')
+    _fails_before_training(
+        tmp_path, ["--config", str(bad), *FIXTURE_DATA], TrainSetupError, str(bad), "widht"
+    )
+    _fails_before_training(
+        tmp_path,
+        ["--resume", str(tiny_checkpoint), "--preset", "small"],
+        CheckpointError,
+        str(tiny_checkpoint),
+        "'d': (32, 128)",
+    )
+    _fails_before_training(
+        tmp_path, ["--resume", str(tiny_checkpoint), "--baseline"], CheckpointError, "baseline"
+    )
+    _fails_before_training(
+        tmp_path, ["--resume", str(tiny_checkpoint), "--lr", "0.1"], TrainSetupError, "--lr"
+    )
+    # the same checkpoint resumes with its own configuration named again
+    assert run(["--resume", str(tiny_checkpoint), "--preset", "tiny", "--no-progress"]).step == 2
+    # the command line reports the error and exits 2
+    assert main(["--data", str(missing), "--maps", str(MAPS), "--out", str(tmp_path / "x")]) == 2
+    assert str(missing) in capsys.readouterr().err
