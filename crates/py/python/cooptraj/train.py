@@ -230,7 +230,8 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     train_folder = SceneFolder.from_args(
         a["data"], a["maps"], a["synthetic"], a["generator_seed"], "--"
     )
-    n = len(train_folder.dataset(mode="train", seed=a["seed"]))
+    train_dataset = train_folder.dataset(mode="train", seed=a["seed"])
+    n = len(train_dataset)
     train_indices = list(range(n))
     val_folder: Optional[SceneFolder] = None
     val_pool: List[int] = []
@@ -257,7 +258,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
             f"batch of {a['batch_size']}"
         )
     # Maps are read now, so that a broken map folder fails here and not at the first batch.
-    train_folder.dataset().load_maps()
+    train_dataset.load_maps()
     if val_folder is not None and val_folder != train_folder:
         val_folder.dataset().load_maps()
 
@@ -282,6 +283,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
         val_indices=val_indices,
         out=out,
         resume=state,
+        train_dataset=train_dataset,
     )
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from .checkpoint import save_checkpoint
+from .data import ArgoverseDataset
 from .ddp import Dist, init_distributed, shutdown_distributed, sum_over_ranks
 from .loss import trajectory_loss
 from .nn.config import ModelConfig
@@ -46,6 +47,7 @@ class RunSpec:
     val_indices: List[int]  # the fixed validation subset
     out: Path
     resume: Optional[Dict[str, Any]] = None  # the checkpoint dict to continue from
+    train_dataset: Optional[ArgoverseDataset] = None  # opened (maps loaded) by the checks
 
 
 @dataclass
@@ -146,8 +148,9 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
             find_unused_parameters=True,
         )
 
-    ds = spec.train_folder.dataset(mode="train", seed=seed)
-    ds.load_maps()
+    ds = spec.train_dataset
+    if ds is None:
+        ds = spec.train_folder.dataset(mode="train", seed=seed).load_maps()
     names = {Path(p).stem: i for i, p in enumerate(ds.scene_paths)}
     validator = None
     if spec.val_folder is not None and a["val_every"] > 0:
