@@ -83,6 +83,16 @@ def test_resume_is_bit_identical(tmp_path: Path) -> None:
             assert x[col] == y[col], (x["step"], col)
 
 
+def test_baseline_ignores_cooperative_information(tmp_path: Path) -> None:
+    # The Baseline trains without cooperative draws and reads none at validation, so the
+    # configurations with cooperative information score exactly as those without.
+    argv = _tiny(tmp_path / "base", "--baseline", "--batch-size", "4", "--steps", "2")
+    run([*argv, "--val-data", str(SCENES), "--val-every", "2"])
+    row = _rows(tmp_path / "base")[-1]
+    assert float(row["gap_III_I_minFDE6"]) == 0.0 and float(row["gap_VI_IV_minFDE6"]) == 0.0
+    assert load_checkpoint(tmp_path / "base" / "checkpoint.pt")["model_config"]["baseline"]
+
+
 def test_dataloader_workers_train_the_same(tmp_path: Path) -> None:
     common = ["--batch-size", "2", "--steps", "3", "--val-every", "0"]
     run(_tiny(tmp_path / "thread", *common))

@@ -54,6 +54,7 @@ DEFAULTS: Dict[str, Any] = dict(
     val_synthetic=None,
     val_generator_seed=1,
     val_split=None,
+    val_seed=0,
     stop_at=None,
     debug_dir=None,
     progress=True,
@@ -61,11 +62,11 @@ DEFAULTS: Dict[str, Any] = dict(
 #: Arguments of one invocation only, never taken from a checkpoint's training configuration.
 _PER_INVOCATION = ("resume", "stop_at", "debug_dir", "progress")
 #: Arguments that fix a run: resuming with another value is an error.
-_FIXED = ("seed", "batch_size", "lr", "steps")
+_FIXED = ("seed", "batch_size", "lr", "steps", "val_split", "val_seed")
 #: Argument groups taken as a whole: from the command line if any of them is given there.
 _GROUPS = (
     ("data", "maps", "synthetic", "generator_seed"),
-    ("val_data", "val_maps", "val_synthetic", "val_generator_seed", "val_split"),
+    ("val_data", "val_maps", "val_synthetic", "val_generator_seed", "val_split", "val_seed"),
     ("preset", "config", "baseline"),
 )
 
@@ -112,6 +113,9 @@ def _parser() -> argparse.ArgumentParser:
         "--val-generator-seed", type=int, metavar="S", help="seed of --val-synthetic (default 1)"
     )
     v.add_argument("--val-split", type=float, metavar="F", help="validate on F of --data")
+    v.add_argument(
+        "--val-seed", type=int, metavar="S", help="seeds --val-split and --val-scenes (default 0)"
+    )
     v.add_argument("--val-every", type=int, metavar="N", help="steps (0: never; default 1000)")
     v.add_argument("--val-scenes", type=int, metavar="N", help="fixed subset size (default 1000)")
     s = p.add_argument_group("state")
@@ -230,7 +234,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     train_folder = SceneFolder.from_args(
         a["data"], a["maps"], a["synthetic"], a["generator_seed"], "--"
     )
-    train_dataset = train_folder.dataset(mode="train", seed=a["seed"])
+    train_dataset = train_folder.training_dataset(a["seed"], config.baseline)
     n = len(train_dataset)
     train_indices = list(range(n))
     val_folder: Optional[SceneFolder] = None
@@ -239,7 +243,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     if n_val_sources > 1:
         raise TrainSetupError("give one of --val-data, --val-synthetic and --val-split")
     if a["val_split"] is not None:
-        train_indices, val_pool = split_scenes(n, a["val_split"], a["seed"])
+        train_indices, val_pool = split_scenes(n, a["val_split"], a["val_seed"])
         val_folder = train_folder
     elif a["val_data"] is not None or a["val_synthetic"] is not None:
         maps = a["val_maps"] if a["val_maps"] is not None else a["maps"]
@@ -247,7 +251,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
             a["val_data"], maps, a["val_synthetic"], a["val_generator_seed"], "--val-"
         )
         val_pool = list(range(len(val_folder.dataset(mode="eval"))))
-    val_indices = fixed_subset(val_pool, a["val_scenes"], a["seed"])
+    val_indices = fixed_subset(val_pool, a["val_scenes"], a["val_seed"])
     if a["batch_size"] % d.world:
         raise TrainSetupError(
             f"--batch-size {a['batch_size']} is not a multiple of the {d.world} ranks"

@@ -73,6 +73,12 @@ class SceneFolder:
     def dataset(self, **kwargs: Any) -> ArgoverseDataset:
         return ArgoverseDataset(self.scenes, self.maps, **kwargs)
 
+    def training_dataset(self, seed: int, baseline: bool) -> ArgoverseDataset:
+        """The paper's training draws (mode "train"); the Baseline never gets cooperative
+        information (theta_gt 0), so every actor is predicted and carries loss."""
+        extra: Dict[str, Any] = {"theta_gt": 0.0} if baseline else {}
+        return self.dataset(mode="train", seed=seed, **extra)
+
 
 def split_scenes(n: int, fraction: float, seed: int) -> tuple[List[int], List[int]]:
     """A fixed split of ``n`` scenes seeded by ``seed``: (training, validation) index lists,
