@@ -7,8 +7,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Dict, List
 
@@ -148,6 +150,29 @@ def test_two_ddp_ranks_agree_and_share_each_epoch(tmp_path: Path) -> None:
         assert a["indices"] == plan[0::2] and b["indices"] == plan[1::2]
     rows = _rows(out)
     assert len(rows) == 3 and int(rows[-1]["samples_seen"]) == 12 and rows[-1]["val_I_MR6"]
+
+
+def test_sigint_stops_at_a_step_boundary_with_a_checkpoint(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(PY_SRC))
+    argv = _tiny(out, "--batch-size", "2", "--steps", "100000", "--val-every", "0")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cooptraj.train", *argv], env=env, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (
+            (out / "log.csv").is_file() and len(_rows(out)) >= 3
+        ):
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err[-2000:]
+    state = load_checkpoint(out / "checkpoint.pt")
+    assert state["step"] == int(_rows(out)[-1]["step"]) >= 3
 
 
 @pytest.fixture(scope="module")

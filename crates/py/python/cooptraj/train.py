@@ -78,8 +78,8 @@ class TrainSetupError(ValueError):
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m cooptraj.train",
-        description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Trains CoopTrajNet with the paper's scheme (SPEC 5): Adam, OneCycle, "
+        "cooperative information drawn per sample. Under torchrun: DDP.",
         argument_default=None,
     )
     D = DEFAULTS
@@ -130,7 +130,9 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="write each rank's batch indices and final weights there (for tests)",
     )
-    s.add_argument("--no-progress", dest="progress", action="store_false", default=None)
+    s.add_argument(
+        "--no-progress", dest="progress", action="store_false", default=None, help="no tqdm bar"
+    )
     return p
 
 
@@ -306,10 +308,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if environment().is_main:
         print(
             f"step {result.step}, {result.samples_seen} samples, loss {result.last_loss:.4f}, "
-            f"{result.samples_per_s:.1f} samples/s; {spec.out}",
+            f"{result.samples_per_s:.1f} samples/s; {spec.out}"
+            + (" (interrupted: continue with --resume)" if result.interrupted else ""),
             file=sys.stderr,
         )
-    return 0
+    return 130 if result.interrupted else 0
 
 
 if __name__ == "__main__":

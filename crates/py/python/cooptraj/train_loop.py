@@ -57,6 +57,7 @@ class TrainResult:
     last_loss: float
     samples_per_s: float  # mean over the steps of this invocation
     losses: List[float] = field(default_factory=list)  # this invocation's per-step losses
+    interrupted: bool = False  # stopped by SIGINT / SIGTERM (with a checkpoint)
 
 
 class _StopRequest:
@@ -284,4 +285,4 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
             Path(a["debug_dir"]) / f"final-rank{d.rank}.pt",
         )
     mean_rate = float(np.mean(rates[1:] if len(rates) > 1 else rates)) if rates else 0.0
-    return TrainResult(step, samples_seen, last_loss, mean_rate, losses)
+    return TrainResult(step, samples_seen, last_loss, mean_rate, losses, stopping)
