@@ -10,10 +10,11 @@ several ranks each evaluates its share ``r::world`` of the subset and the sums a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Mapping, Optional, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import torch
 
+from .data import ArgoverseDataset
 from .ddp import Dist, sum_over_ranks
 from .metrics import aoi_errors
 from .nn.model import CoopTrajNet
@@ -73,10 +74,12 @@ class Validator:
             out[gap] = out[f"val_{a}_minFDE6"] - out[f"val_{b}_minFDE6"]
         return out
 
-    def _one(self, model: CoopTrajNet, name: str, ds: object, share: List[int]) -> Mapping:
+    def _one(
+        self, model: CoopTrajNet, name: str, ds: ArgoverseDataset, share: List[int]
+    ) -> Dict[str, float]:
         # sums of ade, fde, miss and the number of AOIs, in f64
         sums = torch.zeros(4, dtype=torch.float64, device=self.device)
-        for batch in eval_batches(ds, share, self.batch_size, self.threads):  # type: ignore
+        for batch in eval_batches(ds, share, self.batch_size, self.threads):
             batch = to_device(batch, self.device)
             e = aoi_errors(model(batch), batch, K)
             sums += torch.stack(

@@ -10,11 +10,15 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
+import numpy as np
+
 from .train_eval import GAPS, VAL_CONFIGS
 
 __all__ = ["LOG_COLUMNS", "RunLog"]
 
 #: The columns every row has; validation columns follow them.
+#: Above this many steps the loss curve is drawn from bins (matplotlib is slow on long lines).
+_MAX_POINTS = 2000
 LOG_COLUMNS = ["step", "epoch", "samples_seen", "loss", "pos", "cls", "lr", "samples_per_s"]
 
 
@@ -35,22 +39,34 @@ class RunLog:
     ) -> None:
         self.csv_path, self.png_path = out / "log.csv", out / "curves.png"
         self.columns = LOG_COLUMNS + list(val_columns)
-        self.rows: List[Dict[str, str]] = []
+        # What the plot needs: every step's samples seen and loss, and the validated rows.
+        self.seen: List[float] = []
+        self.loss: List[float] = []
+        self.val_rows: List[Dict[str, str]] = []
+        kept: List[Dict[str, str]] = []
         if resume_step is not None and self.csv_path.is_file():
             with open(self.csv_path, newline="") as f:
-                self.rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
+                kept = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
         tmp = self.csv_path.with_name(f".{self.csv_path.name}.tmp-{os.getpid()}")
         with open(tmp, "w", newline="") as f:
             w = csv.DictWriter(f, self.columns, extrasaction="ignore")
             w.writeheader()
-            w.writerows(self.rows)
+            w.writerows(kept)
         os.replace(tmp, self.csv_path)
+        for row in kept:
+            self._remember(row)
         self._file = open(self.csv_path, "a", newline="")
         self._writer = csv.DictWriter(self._file, self.columns, extrasaction="ignore")
 
+    def _remember(self, row: Dict[str, str]) -> None:
+        self.seen.append(_num(row["samples_seen"]))
+        self.loss.append(_num(row["loss"]))
+        if row.get("val_I_minFDE6"):
+            self.val_rows.append(row)
+
     def write(self, values: Dict[str, object]) -> None:
         row = {k: ("" if values.get(k) is None else _fmt(values[k])) for k in self.columns}
-        self.rows.append(row)
+        self._remember(row)
         self._writer.writerow(row)
         self._file.flush()
 
@@ -65,22 +81,28 @@ class RunLog:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        seen = [_num(r["samples_seen"]) for r in self.rows]
-        loss = [_num(r["loss"]) for r in self.rows]
+        seen, loss = np.asarray(self.seen), np.asarray(self.loss)
         fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
         ax = axes[0]
-        ax.plot(seen, loss, lw=0.5, alpha=0.35, color="C0", label="loss")
-        window = max(1, len(loss) // 50)
-        if window > 1:
-            smooth = [
-                sum(loss[max(0, i - window + 1) : i + 1])
-                / len(loss[max(0, i - window + 1) : i + 1])
-                for i in range(len(loss))
-            ]
-            ax.plot(seen, smooth, color="C0", label=f"loss (mean of {window})")
+        if len(loss) <= _MAX_POINTS:
+            ax.plot(seen, loss, lw=0.5, alpha=0.35, color="C0", label="loss")
+            window = max(1, len(loss) // 50)
+            if window > 1:  # trailing mean over `window` steps
+                c = np.concatenate([[0.0], np.cumsum(loss)])
+                n = np.minimum(np.arange(1, len(loss) + 1), window)
+                smooth = (c[1:] - c[np.arange(1, len(loss) + 1) - n]) / n
+                ax.plot(seen, smooth, color="C0", label=f"loss (mean of {window})")
+        else:  # long runs: the mean and the range of equal bins of steps (a fast plot)
+            bins = np.array_split(np.arange(len(loss)), _MAX_POINTS // 2)
+            x = np.array([seen[i].mean() for i in bins])
+            lo = np.array([loss[i].min() for i in bins])
+            hi = np.array([loss[i].max() for i in bins])
+            ax.fill_between(x, lo, hi, color="C0", alpha=0.2, lw=0, label="loss range")
+            size = len(bins[0])
+            ax.plot(x, [loss[i].mean() for i in bins], color="C0", label=f"loss (mean of {size})")
         ax.set(xlabel="samples seen", ylabel="training loss (pos + cls)", title="training loss")
         ax.legend()
-        val = [r for r in self.rows if r.get("val_I_minFDE6")]
+        val = self.val_rows
         vseen = [_num(r["samples_seen"]) for r in val]
         for i, name in enumerate(VAL_CONFIGS):
             axes[1].plot(
