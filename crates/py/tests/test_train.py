@@ -5,6 +5,7 @@ fails before training with a message naming the path or key."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import signal
@@ -18,6 +19,7 @@ import pytest
 import torch
 from conftest import MAPS, SCENES
 from cooptraj.checkpoint import CheckpointError, load_checkpoint
+from cooptraj.nn import ModelConfig, config_from_preset
 from cooptraj.train import TrainSetupError, main, run
 from cooptraj.train_data import epoch_batches, split_scenes
 
@@ -93,6 +95,15 @@ def test_baseline_ignores_cooperative_information(tmp_path: Path) -> None:
     row = _rows(tmp_path / "base")[-1]
     assert float(row["gap_III_I_minFDE6"]) == 0.0 and float(row["gap_VI_IV_minFDE6"]) == 0.0
     assert load_checkpoint(tmp_path / "base" / "checkpoint.pt")["model_config"]["baseline"]
+
+
+def test_config_file_gives_the_model(tmp_path: Path) -> None:
+    config = dataclasses.replace(config_from_preset("tiny"), d=16, heads=1, head_dim=16)
+    config.save(tmp_path / "model.json")
+    argv = ["--config", str(tmp_path / "model.json"), *FIXTURE_DATA, "--out", str(tmp_path / "o")]
+    run([*argv, "--batch-size", "2", "--steps", "1", "--threads", "1", "--no-progress"])
+    state = load_checkpoint(tmp_path / "o" / "checkpoint.pt")
+    assert ModelConfig.from_dict(state["model_config"]) == config
 
 
 def test_dataloader_workers_train_the_same(tmp_path: Path) -> None:
