@@ -3,13 +3,23 @@ the GATv2 fusion layers. GN is ``GroupNorm(1, C)`` with eps 1e-5 throughout."""
 
 from __future__ import annotations
 
-from typing import List, Optional, Sequence
+import warnings
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import torch
 from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
-__all__ = ["ActorTCN", "FusionModule", "LaneConvBlock", "NodeEncoder", "gn"]
+__all__ = [
+    "LANE_CONV_IMPLS",
+    "ActorTCN",
+    "FusionModule",
+    "LaneConvBlock",
+    "LaneGraph",
+    "NodeEncoder",
+    "gn",
+    "set_lane_conv_impl",
+]
 
 
 def gn(channels: int) -> nn.GroupNorm:
@@ -70,17 +80,140 @@ class NodeEncoder(nn.Module):
         return torch.relu(self.pos(pos) + self.feat(feat))
 
 
+#: The implementations of :class:`LaneConvBlock` (see :func:`set_lane_conv_impl`).
+LANE_CONV_IMPLS = ("fast", "plain")
+
+_Block = Tuple[int, int, Tensor]  # first node, end node, CSR [(end - first) * S, N]
+
+
+class LaneGraph:
+    """The relations of a LaneConv block, prepared once per batch for the fast LaneConv and shared
+    by every layer of every block over the same edges (MapNet and L2L).
+
+    Slot 0 is the centre (identity) and slot ``1 + r`` relation ``r``. The forward operator
+    ``A`` has row ``u * S + s`` and column ``v`` for each edge ``u <- v`` of slot ``s``
+    (``S = 1 + R``), so that ``(A x).view(N, S * d)`` is ``[x | A_1 x | ... | A_R x]``; the
+    backward operator is its transpose with rows ``v * S + s`` and columns ``u``. Both are cut
+    into CSR blocks of whole nodes, small enough that one block's ``[B, S * d]`` aggregate stays
+    in cache between the sparse product and the matrix product."""
+
+    def __init__(self, edges: Sequence[Tensor], num_nodes: int) -> None:
+        self.edges = list(edges)
+        self.num_nodes = n = int(num_nodes)
+        #: The relations with edges, in order: only they get slots (and gradients, as in the
+        #: plain form, where a relation without edges leaves its weight's gradient None).
+        self.used = [r for r, e in enumerate(self.edges) if e.shape[1]]
+        self.slots = s = 1 + len(self.used)
+        node = torch.arange(n, dtype=torch.int64)
+        kept = [self.edges[r] for r in self.used]
+        tgt = [node * s] + [e[1] * s + (1 + i) for i, e in enumerate(kept)]
+        src = [node * s] + [e[0] * s + (1 + i) for i, e in enumerate(kept)]
+        others = [node] + [e[0] for e in kept]
+        targets = [node] + [e[1] for e in kept]
+        self._fwd = _csr_parts(torch.cat(tgt), torch.cat(others), n * s)
+        self._bwd = _csr_parts(torch.cat(src), torch.cat(targets), n * s)
+        self._blocks: Dict[Tuple[torch.dtype, int], Tuple[List[_Block], List[_Block]]] = {}
+
+    def blocks(self, dtype: torch.dtype, d: int) -> Tuple[List[_Block], List[_Block]]:
+        """The forward and backward CSR blocks for features of width ``d`` (built on first use)."""
+        key = (dtype, d)
+        if key not in self._blocks:
+            rows = max(16, _BLOCK_BYTES // (self.slots * d * torch.finfo(dtype).bits // 8))
+            self._blocks[key] = (
+                _csr_blocks(*self._fwd, self.num_nodes, self.slots, rows, dtype),
+                _csr_blocks(*self._bwd, self.num_nodes, self.slots, rows, dtype),
+            )
+        return self._blocks[key]
+
+
+#: Bytes of one block's aggregate ``[B, S * d]`` (about the cache of one core).
+_BLOCK_BYTES = 1 << 21
+
+
+def _csr_parts(rows: Tensor, cols: Tensor, n_rows: int) -> Tuple[Tensor, Tensor]:
+    """Row pointers and column indices of the 0/1 matrix with entries ``(rows[i], cols[i])``
+    (``rows`` concatenates sets each sorted by row; the stable sort keeps their order)."""
+    order = torch.argsort(rows, stable=True)
+    crow = torch.zeros(n_rows + 1, dtype=torch.int64)
+    torch.cumsum(torch.bincount(rows, minlength=n_rows), 0, out=crow[1:])
+    return crow, cols[order]
+
+
+def _csr_blocks(
+    crow: Tensor, cols: Tensor, n: int, slots: int, rows: int, dtype: torch.dtype
+) -> List[_Block]:
+    out: List[_Block] = []
+    bounds = crow[:: rows * slots].tolist() + [int(crow[-1])]
+    for i, first in enumerate(range(0, n, rows)):
+        end = min(n, first + rows)
+        a, z = bounds[i], bounds[i + 1]
+        ptr = crow[first * slots : end * slots + 1] - a
+        vals = torch.ones(z - a, dtype=dtype)
+        shape = ((end - first) * slots, n)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "Sparse CSR tensor support is in beta")
+            a_csr = torch.sparse_csr_tensor(ptr, cols[a:z], vals, shape, check_invariants=False)
+        out.append((first, end, a_csr))
+    return out
+
+
+class _FastLaneConv(torch.autograd.Function):
+    """``t = [x | A_1 x | ... | A_R x] @ W_stack_t`` block by block, where ``w`` is the
+    vertical stack ``[W_ctr; W_1; ...; W_R]`` ([S * d_out, d_in], nn.Linear layout).
+
+    Backward, with ``g = dL/dt`` and ``P = (A^T g).view(N, S * d)`` (per source node and slot,
+    the sum of the gradients of its targets): ``dL/dx = P @ w`` and ``dL/dw = P^T @ x``, again
+    block by block, so that no [N, S * d] array is ever stored."""
+
+    @staticmethod
+    def forward(ctx: Any, x: Tensor, w: Tensor, graph: LaneGraph) -> Tensor:
+        s, d_out, d_in = graph.slots, w.shape[0] // graph.slots, w.shape[1]
+        fwd, _ = graph.blocks(x.dtype, d_in)
+        w_t = w.view(s, d_out, d_in).transpose(1, 2).reshape(s * d_in, d_out)
+        out = x.new_empty(x.shape[0], d_out)
+        for first, end, a in fwd:
+            z = torch.sparse.mm(a, x, "sum").view(end - first, s * d_in)
+            torch.mm(z, w_t, out=out[first:end])
+        ctx.save_for_backward(x, w)
+        ctx.graph = graph
+        return out
+
+    @staticmethod
+    def backward(ctx: Any, grad: Tensor) -> Tuple[Optional[Tensor], Optional[Tensor], None]:
+        x, w = ctx.saved_tensors
+        graph: LaneGraph = ctx.graph
+        s, d_out = graph.slots, w.shape[0] // graph.slots
+        _, bwd = graph.blocks(grad.dtype, d_out)
+        grad = grad.contiguous()
+        need_x, need_w = ctx.needs_input_grad[0], ctx.needs_input_grad[1]
+        gx = x.new_empty(x.shape) if need_x else None
+        gw = torch.zeros_like(w) if need_w else None
+        for first, end, a in bwd:
+            p = torch.sparse.mm(a, grad, "sum").view(end - first, s * d_out)
+            if gx is not None:
+                torch.mm(p, w, out=gx[first:end])
+            if gw is not None:
+                gw.addmm_(p.T, x[first:end])
+        return gx, gw, None
+
+
 class LaneConvBlock(nn.Module):
     """SPEC 4.3: ``layers`` LaneConv layers over ``relations`` edge sets, each
     ``t = W_ctr x + sum_r sum_(u<-v) W_r x_v``; ``y = ReLU(GN(t))``; ``y = GN(W_2 y)``;
     ``x = ReLU(y + x)``. No biases, no degree normalisation.
 
     ``relation_names`` name the weights (``pre0``, ..., ``left``), so the state dict keys read
-    like the edge arrays."""
+    like the edge arrays.
+
+    ``impl`` selects how ``t`` is computed (the same sums; float32 rounding aside, the same
+    values): ``"fast"`` (the default) aggregates first, ``[x | A_1 x | ... | A_R x]``, and
+    multiplies once by the stacked weights, block by block over a :class:`LaneGraph`;
+    ``"plain"`` is the reference, a gather, a product and an ``index_add`` per relation."""
 
     def __init__(self, d: int, relation_names: Sequence[str], layers: int) -> None:
         super().__init__()
         self.relation_names = list(relation_names)
+        self.impl = "fast"
         self.ctr = nn.ModuleList(nn.Linear(d, d, bias=False) for _ in range(layers))
         self.rel = nn.ModuleList(
             nn.ModuleDict({r: nn.Linear(d, d, bias=False) for r in relation_names})
@@ -90,19 +223,56 @@ class LaneConvBlock(nn.Module):
         self.out = nn.ModuleList(nn.Linear(d, d, bias=False) for _ in range(layers))
         self.norm2 = nn.ModuleList(gn(d) for _ in range(layers))
 
-    def forward(self, x: Tensor, edges: Sequence[Tensor]) -> Tensor:
-        """``edges[r]`` is the int64 [2, E] index of relation ``r`` (row 0 source, row 1 target)."""
+    def prepare(self, edges: Sequence[Tensor], num_nodes: int) -> Union[List[Tensor], LaneGraph]:
+        """What :meth:`forward` takes for ``edges`` over ``num_nodes`` nodes: a
+        :class:`LaneGraph` for the fast implementation (build it once per batch and pass it to
+        every block over the same edges), else the edge list."""
+        if self.impl == "fast" and num_nodes > 0 and all(not e.is_cuda for e in edges):
+            return LaneGraph(edges, num_nodes)
+        return list(edges)
+
+    def forward(self, x: Tensor, edges: Union[Sequence[Tensor], LaneGraph]) -> Tensor:
+        """``edges[r]`` is the int64 [2, E] index of relation ``r`` (row 0 source, row 1 target),
+        or a :class:`LaneGraph` of them (built once per batch and shared between blocks)."""
+        if self.impl not in LANE_CONV_IMPLS:
+            raise ValueError(f"LaneConvBlock.impl must be one of {LANE_CONV_IMPLS}")
+        fast = self.impl == "fast" and x.shape[0] > 0 and not x.is_cuda
+        if isinstance(edges, LaneGraph):
+            graph: Optional[LaneGraph] = edges
+            edge_list = edges.edges
+        else:
+            edge_list = list(edges)
+            graph = LaneGraph(edge_list, x.shape[0]) if fast else None
+        if len(edge_list) != len(self.relation_names):
+            raise ValueError(
+                f"LaneConvBlock: {len(edge_list)} edge sets for relations {self.relation_names}"
+            )
         for ctr, rel, norm1, out, norm2 in zip(
             self.ctr, self.rel, self.norm1, self.out, self.norm2
         ):
-            t = ctr(x)
-            for name, e in zip(self.relation_names, edges):
-                if e.shape[1]:
-                    t = t.index_add(0, e[1], rel[name](x[e[0]]))
+            if fast and graph is not None:
+                names = [self.relation_names[r] for r in graph.used]
+                w = torch.cat([ctr.weight] + [rel[n].weight for n in names])
+                t = _FastLaneConv.apply(x, w, graph)
+            else:
+                t = ctr(x)
+                for name, e in zip(self.relation_names, edge_list):
+                    if e.shape[1]:
+                        t = t.index_add(0, e[1], rel[name](x[e[0]]))
             y = torch.relu(_norm(norm1, t))
             y = _norm(norm2, out(y))
             x = torch.relu(y + x)
         return x
+
+
+def set_lane_conv_impl(model: nn.Module, impl: str) -> None:
+    """Sets ``impl`` (``"fast"`` or ``"plain"``) on every :class:`LaneConvBlock` of ``model``;
+    the parameters and state dict keys are the same for both."""
+    if impl not in LANE_CONV_IMPLS:
+        raise ValueError(f"unknown LaneConv implementation {impl!r}; one of {LANE_CONV_IMPLS}")
+    for m in model.modules():
+        if isinstance(m, LaneConvBlock):
+            m.impl = impl
 
 
 class FusionModule(nn.Module):

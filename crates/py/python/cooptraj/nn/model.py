@@ -80,13 +80,16 @@ class CoopTrajNet(nn.Module):
             ),
         )
         lane_edges = relation_edges(batch, "lane", c.lane_dilations, ["lane_left", "lane_right"])
-        lanes = self.mapnet(lanes, lane_edges)
+        # The fast LaneConv's sparse structure, built once and shared by MapNet and L2L.
+        lane_graph = self.mapnet.prepare(lane_edges, lanes.shape[0])
+        lanes = self.mapnet(lanes, lane_graph)
         paths = self.path_enc(batch["path_pos"], batch["path_vec"]) if c.uses_paths else None
         trajs = self._traj_features(batch, tcn) if any(m[0] == "t" for m in c.modules) else None
         nodes: Dict[str, Optional[Tensor]] = {"a": actors, "l": lanes, "p": paths, "t": trajs}
         for name in c.modules:
             if name == "l2l":
-                nodes["l"] = self.l2l(nodes["l"], lane_edges)
+                l2l_edges = lane_graph if self.l2l.impl == self.mapnet.impl else lane_edges
+                nodes["l"] = self.l2l(nodes["l"], l2l_edges)
             elif name == "p2p":
                 nodes["p"] = self.p2p(nodes["p"], relation_edges(batch, "path", c.path_dilations))
             else:

@@ -1,0 +1,175 @@
+"""The fast LaneConv (aggregate first, one stacked product, block CSR shared by MapNet and L2L)
+against the plain reference (gather, product and index_add per relation): the same outputs and
+gradients within float32 tolerance on a real fixture batch, including empty edge sets and zero
+lane nodes, and the same state dict keys."""
+
+from __future__ import annotations
+
+import copy
+from typing import Dict, List, Tuple
+
+import cooptraj
+import pytest
+import torch
+from conftest import MAPS, SCENES
+from cooptraj.loss import trajectory_loss
+from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_lane_conv_impl
+from torch import Tensor
+
+LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]
+
+
+@pytest.fixture(scope="module")
+def batch() -> Dict[str, Tensor]:
+    ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", seed=0)
+    return cooptraj.to_torch(ds.batch(range(5)))
+
+
+def _lane_edges(batch: Dict[str, Tensor]) -> List[Tensor]:
+    return [batch[f"lane_{r}"] for r in LANE_REL]
+
+
+def _close(fast: Tensor, plain: Tensor, what: str) -> None:
+    # float32 tolerance: 1e-5 relative, with an absolute floor at 1e-5 of the tensor's scale
+    # (sums taken in another order round differently, near-zero entries included).
+    fast, plain = fast.detach(), plain.detach()
+    scale = float(plain.abs().max()) or 1.0
+    torch.testing.assert_close(fast, plain, rtol=1e-5, atol=1e-5 * scale, msg=what)
+
+
+def _run(
+    block: LaneConvBlock, x: Tensor, edges: object, grad: Tensor
+) -> Tuple[Tensor, Tensor, Dict[str, Tensor]]:
+    x = x.clone().requires_grad_()
+    block.zero_grad()
+    y = block(x, edges)
+    y.backward(grad)
+    assert x.grad is not None
+    return y.detach(), x.grad, {k: p.grad for k, p in block.named_parameters()}
+
+
+def _compare(block: LaneConvBlock, x: Tensor, edges: List[Tensor], dtype: torch.dtype) -> None:
+    fast = copy.deepcopy(block).to(dtype)
+    plain = copy.deepcopy(block).to(dtype)
+    plain.impl = "plain"
+    x = x.to(dtype)
+    grad = torch.randn(x.shape, generator=torch.Generator().manual_seed(1), dtype=dtype)
+    graph = fast.prepare(edges, x.shape[0])
+    yf, gxf, gwf = _run(fast, x, graph, grad)
+    yp, gxp, gwp = _run(plain, x, edges, grad)
+    _close(yf, yp, "output")
+    _close(gxf, gxp, "input gradient")
+    assert gwf.keys() == gwp.keys()
+    for k in gwp:
+        # A relation without edges leaves its weight's gradient None in both (Adam skips it).
+        assert (gwf[k] is None) == (gwp[k] is None), k
+        if gwf[k] is not None and gwp[k] is not None:
+            _close(gwf[k], gwp[k], f"gradient of {k}")
+
+
+def test_operator_matches_the_reference_sum(batch: Dict[str, Tensor]) -> None:
+    """``t = W_ctr x + sum_r sum_(u<-v) W_r x_v`` and both of its gradients, in float32."""
+    torch.manual_seed(0)
+    edges = _lane_edges(batch)
+    n, d = batch["lane_ctr"].shape[0], 32
+    assert n > 500 and sum(e.shape[1] for e in edges) > 5000
+    x = torch.randn(n, d, requires_grad=True)
+    w = torch.randn(15 * d, d, requires_grad=True)
+    g = torch.randn(n, d)
+    t = x @ w[:d].T
+    for r, e in enumerate(edges):
+        t = t.index_add(0, e[1], x[e[0]] @ w[(r + 1) * d : (r + 2) * d].T)
+    ref = torch.autograd.grad(t, [x, w], g)
+    out = _FastLaneConv.apply(x, w, LaneGraph(edges, n))
+    _close(out, t, "t")
+    for a, b, what in zip(torch.autograd.grad(out, [x, w], g), ref, ["dt/dx", "dt/dw"]):
+        _close(a, b, what)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_block_matches_plain_on_a_fixture_batch(
+    batch: Dict[str, Tensor], dtype: torch.dtype
+) -> None:
+    torch.manual_seed(0)
+    d = 32
+    block = LaneConvBlock(d, LANE_REL, 4)
+    x = torch.randn(batch["lane_ctr"].shape[0], d)
+    _compare(block, x, _lane_edges(batch), dtype)
+
+
+def test_empty_edge_sets_and_zero_nodes(batch: Dict[str, Tensor]) -> None:
+    torch.manual_seed(0)
+    d = 16
+    block = LaneConvBlock(d, LANE_REL, 2)
+    edges = _lane_edges(batch)
+    n = batch["lane_ctr"].shape[0]
+    x = torch.randn(n, d)
+    # Some relations empty (left, right, the longest dilations).
+    some = [e if i < 4 or i in (6, 7) else e[:, :0] for i, e in enumerate(edges)]
+    _compare(block, x, some, torch.float32)
+    graph = block.prepare(some, n)
+    assert isinstance(graph, LaneGraph) and graph.used == [0, 1, 2, 3, 6, 7]
+    # Every relation empty: only the centre term.
+    _compare(block, x, [e[:, :0] for e in edges], torch.float32)
+    # Zero lane nodes: the block is the identity map on an empty [0, d] array.
+    empty = [e[:, :0] for e in edges]
+    assert isinstance(block.prepare(empty, 0), list)
+    y = block(torch.zeros(0, d, requires_grad=True), empty)
+    assert y.shape == (0, d)
+
+
+def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> None:
+    torch.manual_seed(0)
+    config = config_from_preset("tiny")
+    fast = CoopTrajNet(config)
+    keys_before = list(fast.state_dict().keys())
+    plain = copy.deepcopy(fast)
+    set_lane_conv_impl(plain, "plain")
+    # The implementation is not state: same keys, same tensors, loadable both ways.
+    assert list(plain.state_dict().keys()) == keys_before
+    assert "mapnet.rel.0.pre0.weight" in keys_before and "l2l.ctr.3.weight" not in keys_before
+    assert "mapnet.rel.1.right.weight" in keys_before and "l2l.rel.1.left.weight" in keys_before
+    plain.load_state_dict(fast.state_dict())
+    fast.load_state_dict(plain.state_dict())
+    assert {m.impl for m in fast.modules() if isinstance(m, LaneConvBlock)} == {"fast"}
+
+    pf, pp = fast(batch), plain(batch)
+    _close(pf.traj, pp.traj, "traj")
+    _close(pf.logits, pp.logits, "logits")
+    trajectory_loss(pf, batch).total.backward()
+    trajectory_loss(pp, batch).total.backward()
+    grads_p = dict(plain.named_parameters())
+    for k, p in fast.named_parameters():
+        q = grads_p[k]
+        assert (p.grad is None) == (q.grad is None), k
+        if p.grad is not None and q.grad is not None and k.startswith(("mapnet.", "l2l.")):
+            _close(p.grad, q.grad, f"gradient of {k}")
+
+
+def test_model_with_zero_lane_nodes(batch: Dict[str, Tensor]) -> None:
+    torch.manual_seed(0)
+    net = CoopTrajNet(config_from_preset("tiny"))
+    b = dict(batch)
+    for key in [k for k in b if k.startswith(("lane_pre", "lane_suc"))] + [
+        "lane_left",
+        "lane_right",
+        "edge_a2l",
+        "edge_l2a",
+        "edge_t2l",
+        "edge_l2p",
+    ]:
+        b[key] = b[key][:, :0]
+        if f"{key}_attr" in b:
+            b[f"{key}_attr"] = b[f"{key}_attr"][:0]
+    for key in ("lane_ctr", "lane_vec", "lane_turn", "lane_control", "lane_intersect"):
+        b[key] = b[key][:0]
+    pred = net(b)
+    trajectory_loss(pred, b).total.backward()
+    assert torch.isfinite(pred.traj).all()
+
+
+def test_unknown_impl_is_an_error() -> None:
+    block = LaneConvBlock(8, ["pre0"], 1)
+    with pytest.raises(ValueError, match="unknown LaneConv"):
+        set_lane_conv_impl(block, "sparse")
