@@ -35,7 +35,9 @@ def _close(fast: Tensor, plain: Tensor, what: str) -> None:
     # (sums taken in another order round differently, near-zero entries included).
     fast, plain = fast.detach(), plain.detach()
     scale = float(plain.abs().max()) or 1.0
-    torch.testing.assert_close(fast, plain, rtol=1e-5, atol=1e-5 * scale, msg=what)
+    torch.testing.assert_close(
+        fast, plain, rtol=1e-5, atol=1e-5 * scale, msg=lambda m: f"{what}: {m}"
+    )
 
 
 def _run(
@@ -137,13 +139,22 @@ def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> No
     pf, pp = fast(batch), plain(batch)
     _close(pf.traj, pp.traj, "traj")
     _close(pf.logits, pp.logits, "logits")
-    trajectory_loss(pf, batch).total.backward()
-    trajectory_loss(pp, batch).total.backward()
+    # Gradients through the whole network in float64: in float32 the two orders of summation,
+    # carried through ~20 layers, differ by a few 1e-5 of a gradient's scale (rounding, not
+    # semantics; the block-level test above holds in float32).
+    fast.double()
+    plain.double()
+    b64 = {
+        k: v.double() if torch.is_tensor(v) and v.is_floating_point() else v
+        for k, v in batch.items()
+    }
+    trajectory_loss(fast(b64), b64).total.backward()
+    trajectory_loss(plain(b64), b64).total.backward()
     grads_p = dict(plain.named_parameters())
     for k, p in fast.named_parameters():
         q = grads_p[k]
         assert (p.grad is None) == (q.grad is None), k
-        if p.grad is not None and q.grad is not None and k.startswith(("mapnet.", "l2l.")):
+        if p.grad is not None and q.grad is not None:
             _close(p.grad, q.grad, f"gradient of {k}")
 
 

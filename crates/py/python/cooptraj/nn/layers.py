@@ -7,6 +7,7 @@ import warnings
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
@@ -157,6 +158,14 @@ def _csr_blocks(
     return out
 
 
+def _row_norm(norm: nn.GroupNorm, x: Tensor) -> Tensor:
+    """``GroupNorm(1, C)`` of [N, C] rows, computed as the identical ``layer_norm`` over C with
+    the GroupNorm's per-channel weight and bias: the same values, and on the CPU a backward
+    several times faster than ``native_group_norm_backward`` for many short rows."""
+    assert norm.num_groups == 1 and x.dim() == 2
+    return F.layer_norm(x, (x.shape[1],), norm.weight, norm.bias, norm.eps)
+
+
 class _FastLaneConv(torch.autograd.Function):
     """``t = [x | A_1 x | ... | A_R x] @ W_stack_t`` block by block, where ``w`` is the
     vertical stack ``[W_ctr; W_1; ...; W_R]`` ([S * d_out, d_in], nn.Linear layout).
@@ -254,13 +263,15 @@ class LaneConvBlock(nn.Module):
                 names = [self.relation_names[r] for r in graph.used]
                 w = torch.cat([ctr.weight] + [rel[n].weight for n in names])
                 t = _FastLaneConv.apply(x, w, graph)
+                y = torch.relu(_row_norm(norm1, t))
+                y = _row_norm(norm2, out(y))
             else:
                 t = ctr(x)
                 for name, e in zip(self.relation_names, edge_list):
                     if e.shape[1]:
                         t = t.index_add(0, e[1], rel[name](x[e[0]]))
-            y = torch.relu(_norm(norm1, t))
-            y = _norm(norm2, out(y))
+                y = torch.relu(_norm(norm1, t))
+                y = _norm(norm2, out(y))
             x = torch.relu(y + x)
         return x
 
