@@ -6,14 +6,14 @@ lane nodes, and the same state dict keys."""
 from __future__ import annotations
 
 import copy
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import cooptraj
 import pytest
 import torch
 from conftest import MAPS, SCENES
 from cooptraj.loss import trajectory_loss
-from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn import CoopTrajNet, config_from_preset, layers
 from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_lane_conv_impl
 from torch import Tensor
 
@@ -70,8 +70,14 @@ def _compare(block: LaneConvBlock, x: Tensor, edges: List[Tensor], dtype: torch.
             _close(gwf[k], gwp[k], f"gradient of {k}")
 
 
-def test_operator_matches_the_reference_sum(batch: Dict[str, Tensor]) -> None:
-    """``t = W_ctr x + sum_r sum_(u<-v) W_r x_v`` and both of its gradients, in float32."""
+@pytest.mark.parametrize("block_bytes", [None, 1])
+def test_operator_matches_the_reference_sum(
+    batch: Dict[str, Tensor], block_bytes: Optional[int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``t = W_ctr x + sum_r sum_(u<-v) W_r x_v`` and both of its gradients, in float32, in one
+    block and in blocks of 16 nodes (edges crossing block boundaries both ways)."""
+    if block_bytes is not None:
+        monkeypatch.setattr(layers, "_BLOCK_BYTES", block_bytes)
     torch.manual_seed(0)
     edges = _lane_edges(batch)
     n, d = batch["lane_ctr"].shape[0], 32
@@ -83,7 +89,10 @@ def test_operator_matches_the_reference_sum(batch: Dict[str, Tensor]) -> None:
     for r, e in enumerate(edges):
         t = t.index_add(0, e[1], x[e[0]] @ w[(r + 1) * d : (r + 2) * d].T)
     ref = torch.autograd.grad(t, [x, w], g)
-    out = _FastLaneConv.apply(x, w, LaneGraph(edges, n))
+    graph = LaneGraph(edges, n)
+    fwd, bwd = graph.blocks(torch.float32, d)
+    assert (len(fwd), len(bwd)) == ((1, 1) if block_bytes is None else (-(-n // 16),) * 2)
+    out = _FastLaneConv.apply(x, w, graph)
     _close(out, t, "t")
     for a, b, what in zip(torch.autograd.grad(out, [x, w], g), ref, ["dt/dx", "dt/dw"]):
         _close(a, b, what)

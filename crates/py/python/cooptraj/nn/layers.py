@@ -127,8 +127,10 @@ class LaneGraph:
         return self._blocks[key]
 
 
-#: Bytes of one block's aggregate ``[B, S * d]`` (about the cache of one core).
-_BLOCK_BYTES = 1 << 21
+#: Bytes of one block's aggregate ``[B, S * d]``. Cache-sized blocks (2 MiB) lose on a loaded
+#: 2-core machine, where each of the many small parallel regions waits for a descheduled thread;
+#: 32 MiB (about 12 blocks for 48,000 lanes at d = 128) measured fastest there (BENCHMARKS.md).
+_BLOCK_BYTES = 1 << 25
 
 
 def _csr_parts(rows: Tensor, cols: Tensor, n_rows: int) -> Tuple[Tensor, Tensor]:
