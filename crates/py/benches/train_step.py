@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import ctypes
 import resource
 import statistics
 import time
@@ -41,7 +42,13 @@ FIXTURES = REPO / "tests" / "fixtures" / "argoverse1"
 
 
 def _reset_peak_rss() -> bool:
-    """Resets the process's peak RSS (VmHWM), where Linux allows it."""
+    """Returns freed heap memory to the system (glibc ``malloc_trim``), then resets the process's
+    peak RSS (VmHWM) to the current RSS, where Linux allows it: the peak of the next step is then
+    that step's own, not that of the other variant before it."""
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
     try:
         with open("/proc/self/clear_refs", "w") as f:
             f.write("5")
