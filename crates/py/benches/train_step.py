@@ -113,6 +113,15 @@ def inline_batches(ds: cooptraj.ArgoverseDataset, size: int) -> Callable[[], dic
     return get
 
 
+def open_dataset(name: str) -> cooptraj.ArgoverseDataset:
+    """``synthetic`` (200 generated scenes) or ``fixtures`` (the 5 real scenes), training mode."""
+    if name == "synthetic":
+        return cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
+    return cooptraj.ArgoverseDataset(
+        FIXTURES / "forecasting", FIXTURES / "map_files", mode="train", seed=0
+    )
+
+
 def loader_batches(ds: cooptraj.ArgoverseDataset, size: int) -> Iterator[Tuple[dict, bool]]:
     """``dataset.loader`` epoch after epoch (a new epoch each pass); yields (batch, first of its
     loader epoch)."""
@@ -173,14 +182,9 @@ def main() -> None:
     size = args.batch_size
     datasets: Dict[str, cooptraj.ArgoverseDataset] = {}
     for name in args.datasets.split(","):
-        if name == "synthetic":
-            datasets[name] = cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
-        elif name == "fixtures":
-            datasets[name] = cooptraj.ArgoverseDataset(
-                FIXTURES / "forecasting", FIXTURES / "map_files", mode="train", seed=0
-            )
-        else:
+        if name not in ("synthetic", "fixtures"):
             raise SystemExit(f"unknown data set {name!r}")
+        datasets[name] = open_dataset(name)
 
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {size}, "
@@ -195,7 +199,8 @@ def main() -> None:
                 ("inline", None)
             ]
             if not args.no_loader and len(ds) >= size:
-                modes.append(("loader", lambda ds=ds: loader_batches(ds, size)))
+                # A dataset object per variant: each loader sets its own epochs.
+                modes.append(("loader", lambda d=dname: loader_batches(open_dataset(d), size)))
             for mode, make in modes:
                 trainers, fetch = {}, {}
                 for impl in impls:
