@@ -95,8 +95,8 @@ class LaneGraph:
     ``A`` has row ``u * S + s`` and column ``v`` for each edge ``u <- v`` of slot ``s``
     (``S = 1 + R``), so that ``(A x).view(N, S * d)`` is ``[x | A_1 x | ... | A_R x]``; the
     backward operator is its transpose with rows ``v * S + s`` and columns ``u``. Both are cut
-    into CSR blocks of whole nodes, small enough that one block's ``[B, S * d]`` aggregate stays
-    in cache between the sparse product and the matrix product."""
+    into CSR blocks of whole nodes (``_BLOCK_BYTES`` of aggregate each), so that the
+    ``[N, S * d]`` aggregate is never whole in memory."""
 
     def __init__(self, edges: Sequence[Tensor], num_nodes: int) -> None:
         self.edges = list(edges)
@@ -179,6 +179,9 @@ class _FastLaneConv(torch.autograd.Function):
     @staticmethod
     def forward(ctx: Any, x: Tensor, w: Tensor, graph: LaneGraph) -> Tensor:
         s, d_out, d_in = graph.slots, w.shape[0] // graph.slots, w.shape[1]
+        if x.shape[0] != graph.num_nodes or w.shape[0] != s * d_out:
+            raise ValueError(f"LaneGraph of {graph.num_nodes} nodes, {s} slots: x {tuple(x.shape)}")
+        x = x.contiguous()
         fwd, _ = graph.blocks(x.dtype, d_in)
         w_t = w.view(s, d_out, d_in).transpose(1, 2).reshape(s * d_in, d_out)
         out = x.new_empty(x.shape[0], d_out)
