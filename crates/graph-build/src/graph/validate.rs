@@ -179,26 +179,19 @@ fn validate_parts(
             return fail(name, format!("length {got}, expected {want}"));
         }
     }
-    let finite2 = |v: &[[f32; 2]]| all_finite(v.as_flattened());
     for (name, v) in [
-        ("actor_pos", &actors.pos),
-        ("gt_future", &actors.gt_future),
-        ("lane_ctr", &lanes.ctr),
-        ("lane_vec", &lanes.vec),
-        ("path_pos", &paths.pos),
-        ("path_vec", &paths.vec),
-        ("traj_pos", &trajs.pos),
-        ("lane_turn", &lanes.turn),
-    ] {
-        if !finite2(v) {
-            return fail(name, "holds a non-finite value".into());
-        }
-    }
-    for (name, v) in [
-        ("actor_seq", &actors.seq),
-        ("lane_control", &lanes.control),
-        ("lane_intersect", &lanes.intersect),
-        ("traj_t", &trajs.t),
+        ("actor_pos", actors.pos.as_flattened()),
+        ("gt_future", actors.gt_future.as_flattened()),
+        ("lane_ctr", lanes.ctr.as_flattened()),
+        ("lane_vec", lanes.vec.as_flattened()),
+        ("path_pos", paths.pos.as_flattened()),
+        ("path_vec", paths.vec.as_flattened()),
+        ("traj_pos", trajs.pos.as_flattened()),
+        ("lane_turn", lanes.turn.as_flattened()),
+        ("actor_seq", &actors.seq[..]),
+        ("lane_control", &lanes.control[..]),
+        ("lane_intersect", &lanes.intersect[..]),
+        ("traj_t", &trajs.t[..]),
     ] {
         if !all_finite(v) {
             return fail(name, "holds a non-finite value".into());

@@ -70,8 +70,7 @@ def load_model(
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: {e}") from None
     if expect is not None and config != expect:
-        a, b = config.to_dict(), expect.to_dict()
-        diff = {k: (a[k], b[k]) for k in a if a[k] != b[k]}
+        diff = config.differences(expect)
         raise CheckpointError(f"{path}: model configuration differs (checkpoint, expected): {diff}")
     model = CoopTrajNet(config)
     try:

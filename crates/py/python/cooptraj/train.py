@@ -222,8 +222,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
         except (TypeError, ValueError) as e:
             raise CheckpointError(f"{given['resume']}: {e}") from None
         if config is not None and config != saved:
-            x, y = saved.to_dict(), config.to_dict()
-            diff = {k: (x[k], y[k]) for k in x if x[k] != y[k]}
+            diff = saved.differences(config)
             raise CheckpointError(
                 f"{given['resume']}: the checkpoint's model configuration differs from the one "
                 f"asked for (checkpoint, asked): {diff}"

@@ -96,6 +96,11 @@ class ModelConfig:
         """Whether any module reads path nodes (and so the path encoder exists)."""
         return any(m in self.modules for m in ("l2p", "p2p", "p2a"))
 
+    def differences(self, other: "ModelConfig") -> Dict[str, Tuple[Any, Any]]:
+        """The fields whose values differ, as ``{name: (self's, other's)}``."""
+        a, b = self.to_dict(), other.to_dict()
+        return {k: (a[k], b[k]) for k in a if a[k] != b[k]}
+
     def to_dict(self) -> Dict[str, Any]:
         out = dataclasses.asdict(self)
         out["modules"] = list(self.modules)
