@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Dict, List
 
+import cooptraj
 import pytest
 import torch
 from conftest import MAPS, SCENES
@@ -23,7 +24,9 @@ from cooptraj.nn import ModelConfig, config_from_preset
 from cooptraj.train import TrainSetupError, main, run
 from cooptraj.train_data import epoch_batches, split_scenes
 
-PY_SRC = Path(__file__).resolve().parents[1] / "python"
+# The folder the imported package comes from (site-packages when installed with pip, as the
+# test command does; the source tree only where the extension module was built in place).
+PY_SRC = Path(cooptraj.__file__).resolve().parents[1]
 FIXTURE_DATA = ["--data", str(SCENES), "--maps", str(MAPS)]
 
 
