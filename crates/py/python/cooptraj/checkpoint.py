@@ -16,6 +16,7 @@ from .nn.model import CoopTrajNet
 __all__ = [
     "CHECKPOINT_FORMAT",
     "CheckpointError",
+    "checkpoint_model_config",
     "load_checkpoint",
     "load_model",
     "save_checkpoint",
@@ -59,20 +60,30 @@ def load_checkpoint(path: PathLike, map_location: Optional[str] = "cpu") -> Dict
     return state
 
 
+def checkpoint_model_config(
+    state: Mapping[str, Any], path: PathLike, expect: Optional[ModelConfig] = None
+) -> ModelConfig:
+    """The model configuration stored in a checkpoint. With ``expect``, another configuration is
+    an error naming the differing fields as ``{field: (checkpoint's, expected)}``."""
+    try:
+        config = ModelConfig.from_dict(state["model_config"])
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: {e}") from None
+    if expect is not None and config != expect:
+        raise CheckpointError(
+            f"{path}: the checkpoint's model configuration differs from the one expected "
+            f"(checkpoint, expected): {config.differences(expect)}"
+        )
+    return config
+
+
 def load_model(
     path: PathLike, expect: Optional[ModelConfig] = None, map_location: Optional[str] = "cpu"
 ) -> Tuple[CoopTrajNet, Dict[str, Any]]:
     """The model of a checkpoint (in eval mode) and the whole checkpoint dict. With ``expect``,
     a checkpoint of another model configuration is an error naming the differing fields."""
     state = load_checkpoint(path, map_location)
-    try:
-        config = ModelConfig.from_dict(state["model_config"])
-    except (TypeError, ValueError) as e:
-        raise CheckpointError(f"{path}: {e}") from None
-    if expect is not None and config != expect:
-        diff = config.differences(expect)
-        raise CheckpointError(f"{path}: model configuration differs (checkpoint, expected): {diff}")
-    model = CoopTrajNet(config)
+    model = CoopTrajNet(checkpoint_model_config(state, path, expect))
     try:
         model.load_state_dict(state["model"])
     except RuntimeError as e:

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-from .checkpoint import CheckpointError, load_checkpoint
+from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
 from .ddp import environment
 from .errors import CooptrajError
 from .nn.config import PRESETS, ModelConfig, config_from_preset
@@ -217,17 +217,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     asked = any(given[k] is not None for k in ("preset", "config", "baseline"))
     config = _model_config(a) if (state is None or asked) else None
     if state is not None:
-        try:
-            saved = ModelConfig.from_dict(state["model_config"])
-        except (TypeError, ValueError) as e:
-            raise CheckpointError(f"{given['resume']}: {e}") from None
-        if config is not None and config != saved:
-            diff = saved.differences(config)
-            raise CheckpointError(
-                f"{given['resume']}: the checkpoint's model configuration differs from the one "
-                f"asked for (checkpoint, asked): {diff}"
-            )
-        config = saved
+        config = checkpoint_model_config(state, given["resume"], config)
     assert config is not None
     a["model_config"] = config.to_dict()
 
