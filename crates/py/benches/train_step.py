@@ -35,7 +35,7 @@ import cooptraj
 import torch
 from cooptraj.loss import trajectory_loss
 from cooptraj.nn import CoopTrajNet, config_from_preset
-from cooptraj.nn.layers import set_lane_conv_impl
+from cooptraj.nn.layers import set_impl
 
 REPO = Path(__file__).resolve().parents[3]
 FIXTURES = REPO / "tests" / "fixtures" / "argoverse1"
@@ -205,7 +205,7 @@ def main() -> None:
                 trainers, fetch = {}, {}
                 for impl in impls:
                     model = copy.deepcopy(base)
-                    set_lane_conv_impl(model, impl)
+                    set_impl(model, impl)
                     trainers[impl] = Trainer(model)
                     if make is None:
                         get = inline_batches(ds, size)

@@ -1,5 +1,5 @@
 //! Python bindings of cooptraj (module `cooptraj._native`): conversion, GIL release and one error
-//! mapping; all logic lives in `graph-build`.
+//! mapping; all logic lives in `graph-build` and, for the trainer's kernels (`kernels`), `infer`.
 //!
 //! - Graph arrays move from Rust into NumPy without a copy (`PyArray::from_vec` takes the
 //!   vector); strings become Python `str` lists.
@@ -7,6 +7,8 @@
 //!   `PanicException`.
 //! - Errors map onto `cooptraj.errors` (defined in Python so that they can also subclass
 //!   `ValueError`, `FileNotFoundError` and `OSError`).
+
+mod kernels;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -21,7 +23,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
 /// Runs `f`, turning a panic into `CooptrajError`.
-fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub(crate) fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(panic) => {
@@ -42,7 +44,7 @@ fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 }
 
 /// An exception of `cooptraj.errors` by class name.
-fn raise<T>(py: Python<'_>, class: &str, msg: String) -> PyResult<T> {
+pub(crate) fn raise<T>(py: Python<'_>, class: &str, msg: String) -> PyResult<T> {
     let class = py.import("cooptraj.errors")?.getattr(class)?;
     Err(PyErr::from_value(class.call1((msg,))?))
 }
@@ -311,6 +313,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Dataset>()?;
     m.add_function(wrap_pyfunction!(collate, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
+    m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

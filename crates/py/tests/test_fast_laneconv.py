@@ -12,9 +12,11 @@ import cooptraj
 import pytest
 import torch
 from conftest import MAPS, SCENES
+from cooptraj import _native
+from cooptraj.errors import ArgumentError
 from cooptraj.loss import trajectory_loss
 from cooptraj.nn import CoopTrajNet, config_from_preset, layers
-from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_lane_conv_impl
+from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_impl
 from torch import Tensor
 
 LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]
@@ -136,7 +138,7 @@ def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> No
     fast = CoopTrajNet(config)
     keys_before = list(fast.state_dict().keys())
     plain = copy.deepcopy(fast)
-    set_lane_conv_impl(plain, "plain")
+    set_impl(plain, "plain")
     # The implementation is not state: same keys, same tensors, loadable both ways.
     assert list(plain.state_dict().keys()) == keys_before
     assert "mapnet.rel.0.pre0.weight" in keys_before and "l2l.ctr.3.weight" not in keys_before
@@ -144,6 +146,7 @@ def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> No
     plain.load_state_dict(fast.state_dict())
     fast.load_state_dict(plain.state_dict())
     assert {m.impl for m in fast.modules() if isinstance(m, LaneConvBlock)} == {"fast"}
+    assert {getattr(m, "impl", "plain") for m in plain.modules()} == {"plain"}
 
     pf, pp = fast(batch), plain(batch)
     _close(pf.traj, pp.traj, "traj")
@@ -191,5 +194,39 @@ def test_model_with_zero_lane_nodes(batch: Dict[str, Tensor]) -> None:
 
 def test_unknown_impl_is_an_error() -> None:
     block = LaneConvBlock(8, ["pre0"], 1)
-    with pytest.raises(ValueError, match="unknown LaneConv"):
-        set_lane_conv_impl(block, "sparse")
+    with pytest.raises(ValueError, match="unknown implementation"):
+        set_impl(block, "sparse")
+
+
+def test_native_row_sums_against_a_dense_product() -> None:
+    """``_native.csr_sum_rows`` / ``csr_from_coo`` against a dense 0/1 matrix product, for both
+    dtypes and thread counts, and their errors."""
+    g = torch.Generator().manual_seed(3)
+    for dtype in (torch.float32, torch.float64):
+        rows = torch.randint(0, 40, (300,), generator=g)
+        cols = torch.randint(0, 25, (300,), generator=g)
+        x = torch.randn(25, 7, generator=g, dtype=dtype)
+        dense = torch.zeros(40, 25, dtype=dtype).index_put_(
+            (rows, cols), torch.ones(300, dtype=dtype), accumulate=True
+        )
+        ptr, sorted_cols = _native.csr_from_coo(rows.numpy(), cols.numpy(), 40)
+        assert (
+            ptr[-1] == 300
+            and (torch.from_numpy(ptr).diff() == torch.bincount(rows, minlength=40)).all()
+        )
+        for threads in (1, 2, 5):
+            out = torch.full((40, 7), float("nan"), dtype=dtype)
+            _native.csr_sum_rows(ptr, sorted_cols, x.numpy(), out.numpy(), threads)
+            torch.testing.assert_close(out, dense @ x)
+    out = torch.zeros(40, 7)
+    x = torch.zeros(25, 7)
+    with pytest.raises(ArgumentError, match="cols"):
+        _native.csr_sum_rows(ptr, sorted_cols + 25, x.numpy(), out.numpy(), 1)
+    with pytest.raises(ArgumentError, match="ptr"):
+        _native.csr_sum_rows(ptr[:-1], sorted_cols, x.numpy(), out.numpy(), 1)
+    with pytest.raises(ArgumentError, match="C-contiguous"):
+        _native.csr_sum_rows(ptr, sorted_cols, x.numpy(), torch.zeros(7, 40).T.numpy(), 1)
+    with pytest.raises(ArgumentError, match="float32 or float64"):
+        _native.csr_sum_rows(ptr, sorted_cols, x.numpy(), out.double().numpy(), 1)
+    with pytest.raises(ArgumentError, match="row 40"):
+        _native.csr_from_coo(torch.tensor([40]).numpy(), torch.tensor([0]).numpy(), 40)

@@ -146,7 +146,9 @@ class ModelConfig:
 
 PRESETS: Dict[str, ModelConfig] = {
     "paper": ModelConfig(),
-    "small": ModelConfig(d=128, heads=4, head_dim=32, head_width=1024),
+    # The paper's depth (4 lane and path layers, 2 fusion layers) at d = 32: the size that
+    # trains to convergence on a few CPU cores.
+    "small": ModelConfig(d=32, heads=2, head_dim=16, head_width=512),
     "tiny": ModelConfig(
         d=32,
         heads=2,

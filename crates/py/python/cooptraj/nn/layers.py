@@ -3,7 +3,6 @@ the GATv2 fusion layers. GN is ``GroupNorm(1, C)`` with eps 1e-5 throughout."""
 
 from __future__ import annotations
 
-import warnings
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import torch
@@ -11,15 +10,17 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
+from cooptraj import _native
+
 __all__ = [
-    "LANE_CONV_IMPLS",
+    "IMPLS",
     "ActorTCN",
     "FusionModule",
     "LaneConvBlock",
     "LaneGraph",
     "NodeEncoder",
     "gn",
-    "set_lane_conv_impl",
+    "set_impl",
 ]
 
 
@@ -28,9 +29,26 @@ def gn(channels: int) -> nn.GroupNorm:
     return nn.GroupNorm(1, channels, eps=1e-5)
 
 
-def _norm(norm: nn.GroupNorm, x: Tensor) -> Tensor:
-    """GroupNorm that also accepts zero rows (a batch without lane, path or actor nodes)."""
-    return norm(x) if x.shape[0] else x
+#: The implementations of the model's kernels (see :func:`set_impl`).
+IMPLS = ("fast", "plain")
+
+
+def _row_norm(norm: nn.GroupNorm, x: Tensor) -> Tensor:
+    """``GroupNorm(1, C)`` of [N, C] rows, computed as the identical ``layer_norm`` over C with
+    the GroupNorm's per-channel weight and bias: the same values, and on the CPU a backward
+    several times faster than ``native_group_norm_backward`` for many short rows."""
+    assert norm.num_groups == 1 and x.dim() == 2
+    return F.layer_norm(x, (x.shape[1],), norm.weight, norm.bias, norm.eps)
+
+
+def _norm(norm: nn.GroupNorm, x: Tensor, impl: str = "plain") -> Tensor:
+    """GroupNorm that also accepts zero rows (a batch without lane, path or actor nodes). With
+    ``impl="fast"``, [N, C] rows go through the identical ``layer_norm`` (:func:`_row_norm`)."""
+    if not x.shape[0]:
+        return x
+    if impl == "fast" and x.dim() == 2:
+        return _row_norm(norm, x)
+    return norm(x)
 
 
 class ActorTCN(nn.Module):
@@ -63,9 +81,10 @@ class _MLP(nn.Module):
         self.fc1 = nn.Linear(n_in, d)
         self.fc2 = nn.Linear(d, d, bias=False)
         self.norm = gn(d)
+        self.impl = "fast"
 
     def forward(self, x: Tensor) -> Tensor:
-        return _norm(self.norm, self.fc2(torch.relu(self.fc1(x))))
+        return _norm(self.norm, self.fc2(torch.relu(self.fc1(x))), self.impl)
 
 
 class NodeEncoder(nn.Module):
@@ -81,10 +100,10 @@ class NodeEncoder(nn.Module):
         return torch.relu(self.pos(pos) + self.feat(feat))
 
 
-#: The implementations of :class:`LaneConvBlock` (see :func:`set_lane_conv_impl`).
-LANE_CONV_IMPLS = ("fast", "plain")
+#: The dtypes of the fast LaneConv's native kernel; others take the plain form.
+_FAST_DTYPES = (torch.float32, torch.float64)
 
-_Block = Tuple[int, int, Tensor]  # first node, end node, CSR [(end - first) * S, N]
+_Block = Tuple[int, int, Tensor, Tensor]  # first node, end node, CSR ptr (from 0) and cols
 
 
 class LaneGraph:
@@ -94,9 +113,10 @@ class LaneGraph:
     Slot 0 is the centre (identity) and slot ``1 + r`` relation ``r``. The forward operator
     ``A`` has row ``u * S + s`` and column ``v`` for each edge ``u <- v`` of slot ``s``
     (``S = 1 + R``), so that ``(A x).view(N, S * d)`` is ``[x | A_1 x | ... | A_R x]``; the
-    backward operator is its transpose with rows ``v * S + s`` and columns ``u``. Both are cut
-    into CSR blocks of whole nodes (``_BLOCK_BYTES`` of aggregate each), so that the
-    ``[N, S * d]`` aggregate is never whole in memory."""
+    backward operator is its transpose with rows ``v * S + s`` and columns ``u``. Both are 0/1
+    CSR patterns (built by the native counting sort, ``_native.csr_from_coo``), cut into blocks
+    of whole nodes (``_BLOCK_BYTES`` of aggregate each), so that the ``[N, S * d]`` aggregate is
+    never whole in memory."""
 
     def __init__(self, edges: Sequence[Tensor], num_nodes: int) -> None:
         self.edges = list(edges)
@@ -111,8 +131,8 @@ class LaneGraph:
         src = [node * s] + [e[0] * s + (1 + i) for i, e in enumerate(kept)]
         others = [node] + [e[0] for e in kept]
         targets = [node] + [e[1] for e in kept]
-        self._fwd = _csr_parts(torch.cat(tgt), torch.cat(others), n * s)
-        self._bwd = _csr_parts(torch.cat(src), torch.cat(targets), n * s)
+        self._fwd = _csr(torch.cat(tgt), torch.cat(others), n * s)
+        self._bwd = _csr(torch.cat(src), torch.cat(targets), n * s)
         self._blocks: Dict[Tuple[torch.dtype, int], Tuple[List[_Block], List[_Block]]] = {}
 
     def blocks(self, dtype: torch.dtype, d: int) -> Tuple[List[_Block], List[_Block]]:
@@ -121,8 +141,8 @@ class LaneGraph:
         if key not in self._blocks:
             rows = max(16, _BLOCK_BYTES // (self.slots * d * torch.finfo(dtype).bits // 8))
             self._blocks[key] = (
-                _csr_blocks(*self._fwd, self.num_nodes, self.slots, rows, dtype),
-                _csr_blocks(*self._bwd, self.num_nodes, self.slots, rows, dtype),
+                _csr_blocks(*self._fwd, self.num_nodes, self.slots, rows),
+                _csr_blocks(*self._bwd, self.num_nodes, self.slots, rows),
             )
         return self._blocks[key]
 
@@ -133,39 +153,30 @@ class LaneGraph:
 _BLOCK_BYTES = 1 << 25
 
 
-def _csr_parts(rows: Tensor, cols: Tensor, n_rows: int) -> Tuple[Tensor, Tensor]:
-    """Row pointers and column indices of the 0/1 matrix with entries ``(rows[i], cols[i])``
-    (``rows`` concatenates sets each sorted by row; the stable sort keeps their order)."""
-    order = torch.argsort(rows, stable=True)
-    crow = torch.zeros(n_rows + 1, dtype=torch.int64)
-    torch.cumsum(torch.bincount(rows, minlength=n_rows), 0, out=crow[1:])
-    return crow, cols[order]
+def _csr(rows: Tensor, cols: Tensor, n_rows: int) -> Tuple[Tensor, Tensor]:
+    """Row pointers and column indices of the 0/1 matrix with entries ``(rows[i], cols[i])``;
+    a row keeps its entries in input order."""
+    ptr, sorted_cols = _native.csr_from_coo(rows.numpy(), cols.numpy(), n_rows)
+    return torch.from_numpy(ptr), torch.from_numpy(sorted_cols)
 
 
-def _csr_blocks(
-    crow: Tensor, cols: Tensor, n: int, slots: int, rows: int, dtype: torch.dtype
-) -> List[_Block]:
+def _csr_blocks(ptr: Tensor, cols: Tensor, n: int, slots: int, rows: int) -> List[_Block]:
     out: List[_Block] = []
-    bounds = crow[:: rows * slots].tolist() + [int(crow[-1])]
+    bounds = ptr[:: rows * slots].tolist() + [int(ptr[-1])]
     for i, first in enumerate(range(0, n, rows)):
         end = min(n, first + rows)
         a, z = bounds[i], bounds[i + 1]
-        ptr = crow[first * slots : end * slots + 1] - a
-        vals = torch.ones(z - a, dtype=dtype)
-        shape = ((end - first) * slots, n)
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", "Sparse CSR tensor support is in beta")
-            a_csr = torch.sparse_csr_tensor(ptr, cols[a:z], vals, shape, check_invariants=False)
-        out.append((first, end, a_csr))
+        out.append((first, end, ptr[first * slots : end * slots + 1] - a, cols[a:z]))
     return out
 
 
-def _row_norm(norm: nn.GroupNorm, x: Tensor) -> Tensor:
-    """``GroupNorm(1, C)`` of [N, C] rows, computed as the identical ``layer_norm`` over C with
-    the GroupNorm's per-channel weight and bias: the same values, and on the CPU a backward
-    several times faster than ``native_group_norm_backward`` for many short rows."""
-    assert norm.num_groups == 1 and x.dim() == 2
-    return F.layer_norm(x, (x.shape[1],), norm.weight, norm.bias, norm.eps)
+def _sum_rows(block: _Block, x: Tensor, out: Tensor) -> None:
+    """``out[r] = sum of x[c]`` over the columns ``c`` of the block's row ``r`` (native, in
+    place, on torch's thread count)."""
+    _, _, ptr, cols = block
+    _native.csr_sum_rows(
+        ptr.numpy(), cols.numpy(), x.detach().numpy(), out.numpy(), torch.get_num_threads()
+    )
 
 
 class _FastLaneConv(torch.autograd.Function):
@@ -174,7 +185,8 @@ class _FastLaneConv(torch.autograd.Function):
 
     Backward, with ``g = dL/dt`` and ``P = (A^T g).view(N, S * d)`` (per source node and slot,
     the sum of the gradients of its targets): ``dL/dx = P @ w`` and ``dL/dw = P^T @ x``, again
-    block by block, so that no [N, S * d] array is ever stored."""
+    block by block, so that no [N, S * d] array is ever stored. The aggregations are the native
+    row sums; the products are torch's."""
 
     @staticmethod
     def forward(ctx: Any, x: Tensor, w: Tensor, graph: LaneGraph) -> Tensor:
@@ -185,9 +197,12 @@ class _FastLaneConv(torch.autograd.Function):
         fwd, _ = graph.blocks(x.dtype, d_in)
         w_t = w.view(s, d_out, d_in).transpose(1, 2).reshape(s * d_in, d_out)
         out = x.new_empty(x.shape[0], d_out)
-        for first, end, a in fwd:
-            z = torch.sparse.mm(a, x, "sum").view(end - first, s * d_in)
-            torch.mm(z, w_t, out=out[first:end])
+        buf = x.new_empty(max(end - first for first, end, _, _ in fwd) * s * d_in)
+        for block in fwd:
+            first, end = block[0], block[1]
+            z = buf[: (end - first) * s * d_in]
+            _sum_rows(block, x, z.view(-1, d_in))
+            torch.mm(z.view(end - first, s * d_in), w_t, out=out[first:end])
         ctx.save_for_backward(x, w)
         ctx.graph = graph
         return out
@@ -202,8 +217,12 @@ class _FastLaneConv(torch.autograd.Function):
         need_x, need_w = ctx.needs_input_grad[0], ctx.needs_input_grad[1]
         gx = x.new_empty(x.shape) if need_x else None
         gw = torch.zeros_like(w) if need_w else None
-        for first, end, a in bwd:
-            p = torch.sparse.mm(a, grad, "sum").view(end - first, s * d_out)
+        buf = grad.new_empty(max(end - first for first, end, _, _ in bwd) * s * d_out)
+        for block in bwd:
+            first, end = block[0], block[1]
+            p = buf[: (end - first) * s * d_out]
+            _sum_rows(block, grad, p.view(-1, d_out))
+            p = p.view(end - first, s * d_out)
             if gx is not None:
                 torch.mm(p, w, out=gx[first:end])
             if gw is not None:
@@ -248,9 +267,9 @@ class LaneConvBlock(nn.Module):
     def forward(self, x: Tensor, edges: Union[Sequence[Tensor], LaneGraph]) -> Tensor:
         """``edges[r]`` is the int64 [2, E] index of relation ``r`` (row 0 source, row 1 target),
         or a :class:`LaneGraph` of them (built once per batch and shared between blocks)."""
-        if self.impl not in LANE_CONV_IMPLS:
-            raise ValueError(f"LaneConvBlock.impl must be one of {LANE_CONV_IMPLS}")
-        fast = self.impl == "fast" and x.shape[0] > 0 and not x.is_cuda
+        if self.impl not in IMPLS:
+            raise ValueError(f"LaneConvBlock.impl must be one of {IMPLS}")
+        fast = self.impl == "fast" and x.shape[0] > 0 and not x.is_cuda and x.dtype in _FAST_DTYPES
         if isinstance(edges, LaneGraph):
             graph: Optional[LaneGraph] = edges
             edge_list = edges.edges
@@ -281,13 +300,15 @@ class LaneConvBlock(nn.Module):
         return x
 
 
-def set_lane_conv_impl(model: nn.Module, impl: str) -> None:
-    """Sets ``impl`` (``"fast"`` or ``"plain"``) on every :class:`LaneConvBlock` of ``model``;
-    the parameters and state dict keys are the same for both."""
-    if impl not in LANE_CONV_IMPLS:
-        raise ValueError(f"unknown LaneConv implementation {impl!r}; one of {LANE_CONV_IMPLS}")
+def set_impl(model: nn.Module, impl: str) -> None:
+    """Sets ``impl`` on every module of ``model`` that has one: ``"fast"`` (the default: the
+    fast LaneConv, and GroupNorm of [N, C] rows as ``layer_norm``) or ``"plain"`` (the
+    reference PyG form: gather / product / ``index_add`` per relation, ``nn.GroupNorm``). The
+    parameters, state dict keys and, float32 rounding aside, the values are the same for both."""
+    if impl not in IMPLS:
+        raise ValueError(f"unknown implementation {impl!r}; one of {IMPLS}")
     for m in model.modules():
-        if isinstance(m, LaneConvBlock):
+        if isinstance(m, (LaneConvBlock, _MLP, FusionModule)):
             m.impl = impl
 
 
@@ -314,6 +335,7 @@ class FusionModule(nn.Module):
         self.norm1 = nn.ModuleList(gn(d) for _ in range(layers))
         self.out = nn.ModuleList(nn.Linear(d, d, bias=False) for _ in range(layers))
         self.norm2 = nn.ModuleList(gn(d) for _ in range(layers))
+        self.impl = "fast"
 
     def forward(
         self, x_src: Tensor, x_dst: Tensor, edge_index: Tensor, edge_attr: Tensor
@@ -324,8 +346,8 @@ class FusionModule(nn.Module):
             self.att, self.self_proj, self.norm1, self.out, self.norm2
         ):
             a = att((x_src, x_dst), edge_index, edge_attr)
-            h = torch.relu(norm1(self_proj(x_dst) + a))
-            h = norm2(out(h))
+            h = torch.relu(_norm(norm1, self_proj(x_dst) + a, self.impl))
+            h = _norm(norm2, out(h), self.impl)
             x_dst = torch.relu(h + x_dst)
         return x_dst
 
