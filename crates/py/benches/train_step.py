@@ -11,12 +11,14 @@ spent waiting for data, inline (``batch`` + ``to_torch`` in the step) and with `
 (built ahead in a background thread: the time ``next()`` waits, steady state, i.e. without the
 first batch of each loader epoch, and with it); the peak RSS during the step.
 
-Data: ``cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")`` and the 5 real
+Data: ``cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")``, the 5 real
 fixture scenes (indices cycle over them to fill a batch; the loader, whose batches never exceed
-the data set, is measured on the synthetic set only).
+the data set, is measured on the synthetic set only) and ``largest``: the real scenes of
+``../shared/data/argoverse1`` with the most lane nodes, the largest first (for peak memory; with
+a batch larger than the 69 scenes, indices cycle).
 
     python crates/py/benches/train_step.py [--presets small,paper] [--batch-size 64]
-        [--steps 3] [--seconds 120] [--datasets synthetic,fixtures] [--impls fast,plain]
+        [--steps 3] [--seconds 120] [--datasets synthetic,fixtures,largest] [--impls fast,plain]
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from cooptraj.nn.layers import set_impl
 
 REPO = Path(__file__).resolve().parents[3]
 FIXTURES = REPO / "tests" / "fixtures" / "argoverse1"
+SHARED = REPO.parent / "shared" / "data" / "argoverse1"
 
 
 def _reset_peak_rss() -> bool:
@@ -101,25 +104,42 @@ class Trainer:
         return float(loss.total.detach())
 
 
-def inline_batches(ds: cooptraj.ArgoverseDataset, size: int) -> Callable[[], dict]:
-    """Batch ``k`` is indices ``k * size ..`` modulo the data set, built when asked for."""
+def inline_batches(
+    ds: cooptraj.ArgoverseDataset, size: int, order: Optional[List[int]] = None
+) -> Callable[[], dict]:
+    """Batch ``k`` is positions ``k * size ..`` of ``order`` (default: every index) modulo its
+    length, built when asked for."""
+    order = order if order is not None else list(range(len(ds)))
     state = {"k": 0}
 
     def get() -> dict:
-        n, k = len(ds), state["k"]
+        n, k = len(order), state["k"]
         state["k"] += 1
-        return cooptraj.to_torch(ds.batch([(k * size + i) % n for i in range(size)]))
+        return cooptraj.to_torch(ds.batch([order[(k * size + i) % n] for i in range(size)]))
 
     return get
 
 
-def open_dataset(name: str) -> cooptraj.ArgoverseDataset:
-    """``synthetic`` (200 generated scenes) or ``fixtures`` (the 5 real scenes), training mode."""
+def open_dataset(name: str) -> Tuple[cooptraj.ArgoverseDataset, Optional[List[int]]]:
+    """``synthetic`` (200 generated scenes), ``fixtures`` (the 5 real scenes) or ``largest``
+    (the shared real scenes), training mode; with the index order of ``largest``: by lane node
+    count, the largest first."""
     if name == "synthetic":
-        return cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
-    return cooptraj.ArgoverseDataset(
-        FIXTURES / "forecasting", FIXTURES / "map_files", mode="train", seed=0
+        return cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train"), None
+    if name == "fixtures":
+        ds = cooptraj.ArgoverseDataset(
+            FIXTURES / "forecasting", FIXTURES / "map_files", mode="train", seed=0
+        )
+        return ds, None
+    if not (SHARED / "forecasting").is_dir():
+        raise SystemExit(f"data set 'largest' needs the shared scenes at {SHARED}")
+    ds = cooptraj.ArgoverseDataset(
+        SHARED / "forecasting", SHARED / "map_files", mode="train", seed=0
     )
+    lanes = [ds[i]["lane_ctr"].shape[0] for i in range(len(ds))]
+    order = sorted(range(len(ds)), key=lambda i: (-lanes[i], i))
+    print(f"largest: {len(ds)} scenes, lane nodes {lanes[order[0]]} (max) .. {lanes[order[-1]]}")
+    return ds, order
 
 
 def loader_batches(ds: cooptraj.ArgoverseDataset, size: int) -> Iterator[Tuple[dict, bool]]:
@@ -180,9 +200,9 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     impls = args.impls.split(",")
     size = args.batch_size
-    datasets: Dict[str, cooptraj.ArgoverseDataset] = {}
+    datasets: Dict[str, Tuple[cooptraj.ArgoverseDataset, Optional[List[int]]]] = {}
     for name in args.datasets.split(","):
-        if name not in ("synthetic", "fixtures"):
+        if name not in ("synthetic", "fixtures", "largest"):
             raise SystemExit(f"unknown data set {name!r}")
         datasets[name] = open_dataset(name)
 
@@ -192,15 +212,15 @@ def main() -> None:
     )
     rows: List[Tuple[str, str, str, str, Cell]] = []
     for preset in args.presets.split(","):
-        for dname, ds in datasets.items():
+        for dname, (ds, order) in datasets.items():
             torch.manual_seed(0)
             base = CoopTrajNet(config_from_preset(preset))
             modes: List[Tuple[str, Optional[Callable[[], Iterator[Tuple[dict, bool]]]]]] = [
                 ("inline", None)
             ]
-            if not args.no_loader and len(ds) >= size:
+            if not args.no_loader and order is None and len(ds) >= size:
                 # A dataset object per variant: each loader sets its own epochs.
-                modes.append(("loader", lambda d=dname: loader_batches(open_dataset(d), size)))
+                modes.append(("loader", lambda d=dname: loader_batches(open_dataset(d)[0], size)))
             for mode, make in modes:
                 trainers, fetch = {}, {}
                 for impl in impls:
@@ -208,7 +228,7 @@ def main() -> None:
                     set_impl(model, impl)
                     trainers[impl] = Trainer(model)
                     if make is None:
-                        get = inline_batches(ds, size)
+                        get = inline_batches(ds, size, order)
                         fetch[impl] = lambda get=get: (get(), False)
                     else:
                         it = make()

@@ -85,6 +85,22 @@ def test_table_has_the_exact_columns_and_rows(table_run: Path) -> None:
     assert not list(table_run.glob("sweep_*")), "--no-sweeps wrote a sweep file"
 
 
+def test_per_scene_rows_average_to_the_table(table_run: Path) -> None:
+    per_scene = _read_csv(table_run / "per_scene.csv")
+    table = {r["config"]: r for r in _read_csv(table_run / "table.csv")}
+    assert len(per_scene) == 5 and len({r["scene"] for r in per_scene}) == 5
+    expected = ["scene"] + [
+        f"{c} {m}"
+        for c in ["Baseline", *CONFIGS]
+        for m in ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
+    ]
+    assert list(per_scene[0].keys()) == expected
+    for c in ["Baseline", *CONFIGS]:
+        for m in ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1"):
+            mean = float(np.mean([float(r[f"{c} {m}"]) for r in per_scene]))
+            assert mean == pytest.approx(float(table[c][m]), rel=1e-6, abs=2e-6), (c, m)
+
+
 def _brute_force(ckpt: Path, theta_gt: float, theta_type: float, theta_aoi: bool) -> dict:
     """Table I metrics by a plain loop over scenes and modes in NumPy."""
     ds = cooptraj.ArgoverseDataset(
@@ -140,7 +156,7 @@ def test_table_matches_a_brute_force_loop(table_run: Path, ckpt: Path, name: str
 def test_a_second_run_writes_identical_bytes(table_run: Path, ckpt: Path, tmp_path: Path) -> None:
     args = _args(ckpt, tmp_path, "--baseline", str(ckpt), "--no-sweeps", "--plot-scenes", "2")
     assert main(args) == 0
-    for name in ("table.csv", "table.md"):
+    for name in ("table.csv", "table.md", "per_scene.csv"):
         assert (tmp_path / name).read_bytes() == (table_run / name).read_bytes(), name
 
 

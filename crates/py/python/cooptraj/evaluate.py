@@ -5,8 +5,9 @@ Every configuration reads the scenes in eval mode with the same ``--seed`` at ep
 cooperative draws depend on (seed, 0, scene) only and the same inputs give identical CSVs. The
 metrics count each scene's AOI if all 30 of its future steps are observed
 (:func:`cooptraj.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a fraction),
-``table.md``, ``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and
-``scene_<name>.png``, each written atomically.
+``table.md``, ``per_scene.csv`` (each counted scene's AOI errors under every table
+configuration, for analyses of subsets of scenes), ``eval.json``, ``sweep_theta.{csv,png}``,
+``sweep_beta.{csv,png}`` and ``scene_<name>.png``, each written atomically.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .eval_run import ConfigResult
     from .nn.model import CoopTrajNet
 
-__all__ = ["main", "format_table", "table_csv", "table_markdown"]
+__all__ = ["main", "format_table", "per_scene_csv", "table_csv", "table_markdown"]
 
 TableRow = Tuple[EvalConfig, Dict[str, float]]
 
@@ -175,6 +176,31 @@ def table_markdown(rows: Sequence[TableRow], scenes: int, counted: int) -> str:
     return "\n".join([head, rule, *body, "", note]) + "\n"
 
 
+#: The per-scene columns of ``per_scene.csv``, each as ``<config> <column>``.
+PER_SCENE_COLUMNS = ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
+
+
+def per_scene_csv(results: Sequence[Tuple[EvalConfig, "ConfigResult"]]) -> str:
+    """One row per counted scene (in evaluation order): ``scene``, then for each configuration
+    ``<config> minFDE@6``, ``minADE@6``, ``minFDE@1``, ``minADE@1`` in metres, six decimals.
+    Every configuration counts the same scenes (the AOI's observed future does not depend on the
+    cooperative draws); a mismatch raises ``ValueError``."""
+    names = results[0][1].scene_names
+    for c, r in results:
+        if r.scene_names != names:
+            raise ValueError(
+                f"configuration {c.name} counted other scenes than {results[0][0].name}"
+            )
+    head = ["scene"] + [f"{c.name} {col}" for c, _ in results for col in PER_SCENE_COLUMNS]
+    cols = []
+    for _, r in results:
+        cols += [r.k6.fde, r.k6.ade, r.k1.fde, r.k1.ade]
+    lines = [",".join(head)]
+    for i, name in enumerate(names):
+        lines.append(",".join([name, *(f"{float(v[i]):.6f}" for v in cols)]))
+    return "\n".join(lines) + "\n"
+
+
 def _eval_json(
     args: argparse.Namespace, configs: Sequence[EvalConfig], scenes: int, counted: int
 ) -> str:
@@ -284,6 +310,7 @@ def _run_loaded(
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "table.csv", table_csv(rows))
         write_text_atomic(out / "table.md", table_markdown(rows, len(indices), counted))
+        write_text_atomic(out / "per_scene.csv", per_scene_csv(results))
         write_text_atomic(
             out / "eval.json", _eval_json(args, [c for c, _ in results], len(indices), counted)
         )

@@ -216,7 +216,9 @@ class _FastLaneConv(torch.autograd.Function):
         grad = grad.contiguous()
         need_x, need_w = ctx.needs_input_grad[0], ctx.needs_input_grad[1]
         gx = x.new_empty(x.shape) if need_x else None
-        gw = torch.zeros_like(w) if need_w else None
+        # dL/dw accumulates transposed, [d_in, S * d_out] += x^T P: MKL runs this form about
+        # 1.5x faster than P^T x into [S * d_out, d_in] (BENCHMARKS.md).
+        gw_t = w.new_zeros(w.shape[1], w.shape[0]) if need_w else None
         buf = grad.new_empty(max(end - first for first, end, _, _ in bwd) * s * d_out)
         for block in bwd:
             first, end = block[0], block[1]
@@ -225,9 +227,9 @@ class _FastLaneConv(torch.autograd.Function):
             p = p.view(end - first, s * d_out)
             if gx is not None:
                 torch.mm(p, w, out=gx[first:end])
-            if gw is not None:
-                gw.addmm_(p.T, x[first:end])
-        return gx, gw, None
+            if gw_t is not None:
+                gw_t.addmm_(x[first:end].T, p)
+        return gx, None if gw_t is None else gw_t.T.contiguous(), None
 
 
 class LaneConvBlock(nn.Module):
