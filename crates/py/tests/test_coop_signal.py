@@ -1,0 +1,45 @@
+"""``tools/coop_signal.py``: the leader test on hand-made tracks."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+TOOL = Path(__file__).resolve().parents[3] / "tools" / "coop_signal.py"
+spec = importlib.util.spec_from_file_location("coop_signal", TOOL)
+assert spec is not None and spec.loader is not None
+coop_signal = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(coop_signal)
+
+T = np.arange(50, dtype=float)
+
+
+def _track(x0: float, y0: float, vx: float, vy: float = 0.0) -> np.ndarray:
+    """Constant velocity (m per 0.1 s step) from (x0, y0) at t = 0."""
+    return np.stack([x0 + vx * T, y0 + vy * T], axis=1)
+
+
+def test_a_braking_leader_ahead_is_surprising() -> None:
+    aoi = _track(0.0, 0.0, 1.0)  # 10 m/s along +x; at t = 19 at x = 19
+    leader = _track(30.0, 0.5, 1.0)  # 30 m ahead, 0.5 m to the side
+    leader[20:] = leader[19]  # stops dead after t = 19: 30 steps * 1 m short
+    assert coop_signal.leader_surprise(aoi, [leader]) == 30.0
+
+
+def test_a_steady_leader_is_not_and_the_nearest_counts() -> None:
+    aoi = _track(0.0, 0.0, 1.0)
+    near = _track(25.0, 0.0, 1.0)
+    far = _track(45.0, 0.0, 1.0)
+    far[20:] = far[19]
+    assert coop_signal.leader_surprise(aoi, [far, near]) == 0.0
+
+
+def test_no_leader_behind_beside_far_or_for_a_standing_aoi() -> None:
+    aoi = _track(0.0, 0.0, 1.0)
+    behind = _track(-10.0, 0.0, 1.0)
+    beside = _track(25.0, 3.5, 1.0)  # the next lane
+    far = _track(80.0, 0.0, 1.0)  # 61 m ahead at t = 19
+    assert coop_signal.leader_surprise(aoi, [behind, beside, far]) is None
+    assert coop_signal.leader_surprise(_track(0.0, 0.0, 0.0), [_track(5.0, 0.0, 0.0)]) is None
