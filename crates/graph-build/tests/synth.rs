@@ -111,13 +111,38 @@ fn future_turn(scene: &graph_build::Scene) -> f64 {
     (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
 }
 
+/// Whether another track is ahead of the AGENT in its lane at the present (0 < along <= 35 m
+/// on the AGENT's heading, |across| <= 2.5 m), by geometry alone.
+fn agent_has_a_leader(scene: &graph_build::Scene) -> bool {
+    let (a, b) = (
+        scene.position(0, NOW_STEP - 1).unwrap(),
+        scene.position(0, NOW_STEP).unwrap(),
+    );
+    let (hx, hy) = (b[0] - a[0], b[1] - a[1]);
+    let norm = hx.hypot(hy);
+    if norm < 0.05 {
+        return false;
+    }
+    let (hx, hy) = (hx / norm, hy / norm);
+    (1..scene.num_tracks()).any(|t| {
+        scene.position(t, NOW_STEP).is_some_and(|q| {
+            let (dx, dy) = (q[0] - b[0], q[1] - b[1]);
+            let along = dx * hx + dy * hy;
+            let across = dx * hy - dy * hx;
+            along > 0.0 && along <= 35.0 && across.abs() <= 2.5
+        })
+    })
+}
+
 #[test]
 fn cooperative_information_carries_signal() {
     let dir = tempfile::tempdir().unwrap();
     let report = generate(dir.path(), 60, 3);
     let (mut turns, mut straight, mut future_braking, mut steady_history_then_brake) = (0, 0, 0, 0);
+    let mut led = 0;
     for i in 0..60 {
         let scene = read_scene(&report.scene_dir.join(format!("{i:05}.csv"))).unwrap();
+        led += agent_has_a_leader(&scene) as usize;
         let turn = future_turn(&scene).abs();
         // Only scenes where the AGENT moves give a heading.
         let moving = {
@@ -156,6 +181,10 @@ fn cooperative_information_carries_signal() {
         }
     }
     assert!(turns >= 12, "AGENTs turning in their future: {turns} of 60");
+    // Others' trajectories matter to an AGENT behind a leader: more than a quarter of them (the
+    // AGENT is chosen among followers on purpose; the earlier choice, mostly among turning
+    // vehicles, gave 13 of these 60).
+    assert!(led >= 17, "AGENTs with a leader close ahead: {led} of 60");
     assert!(straight >= 6, "AGENTs going straight: {straight} of 60");
     assert!(
         future_braking >= 30,

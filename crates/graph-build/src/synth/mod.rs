@@ -8,7 +8,9 @@
 //! Cooperative information carries real signal here: every vehicle picks its exit at random at
 //! each intersection (so a transmitted path reveals the choice), and vehicles brake hard at random
 //! while their followers react through the IDM (so a leader's transmitted trajectory reveals the
-//! braking before it shows in the history).
+//! braking before it shows in the history). The AGENT is chosen, like Argoverse's, among the
+//! vehicles whose future is interesting in one of these two ways: one that turns in its future,
+//! or one that follows a leader closely at the present.
 
 pub mod road_network;
 pub mod traffic;
@@ -33,6 +35,13 @@ pub const SYNTH_CITY: &str = "SYN";
 const GRID: usize = 4;
 /// Simulated seconds before the recording starts, in steps.
 const WARM_UP_STEPS: usize = 40;
+/// A vehicle "follows" when its leader is at most this far ahead along its route at the
+/// present, metres (centre to centre).
+const FOLLOW_GAP_M: f64 = 30.0;
+/// Probabilities of choosing the AGENT among the vehicles that turn in their future, and among
+/// those that follow a leader; otherwise (or when that set is empty) any vehicle.
+const AGENT_TURNING_P: f64 = 0.45;
+const AGENT_FOLLOWING_P: f64 = 0.35;
 
 /// What [`generate`] wrote.
 #[derive(Clone, Debug)]
@@ -68,20 +77,29 @@ pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
     let n = vehicles.len();
     let mut xy = vec![[0.0; 2]; n * TOTAL_STEPS];
     let mut turns_in_future = vec![false; n];
+    let mut follows_now = vec![false; n];
     for step in 0..TOTAL_STEPS {
         for (k, v) in vehicles.iter().enumerate() {
             xy[k * TOTAL_STEPS + step] = traffic::position(net, v);
             if step > NOW_STEP && is_turning(net, v) {
                 turns_in_future[k] = true;
             }
+            if step == NOW_STEP {
+                follows_now[k] =
+                    traffic::leader(net, &vehicles, k).is_some_and(|(gap, _)| gap <= FOLLOW_GAP_M);
+            }
         }
         traffic::step(net, &mut vehicles, &mut rng);
     }
 
-    // The AGENT: a vehicle that turns in its future, most of the time.
+    // The AGENT: a vehicle that turns in its future or follows a leader, most of the time.
     let turning: Vec<usize> = (0..n).filter(|&k| turns_in_future[k]).collect();
-    let agent = if !turning.is_empty() && rng.random_bool(0.7) {
+    let following: Vec<usize> = (0..n).filter(|&k| follows_now[k]).collect();
+    let draw = rng.random::<f64>();
+    let agent = if draw < AGENT_TURNING_P && !turning.is_empty() {
         turning[rng.random_range(0..turning.len())]
+    } else if draw < AGENT_TURNING_P + AGENT_FOLLOWING_P && !following.is_empty() {
+        following[rng.random_range(0..following.len())]
     } else {
         rng.random_range(0..n)
     };

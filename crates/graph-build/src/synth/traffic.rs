@@ -169,7 +169,7 @@ fn element(v: &Vehicle) -> (bool, usize, usize) {
 
 /// Distance to the leader along the vehicle's path and the leader's speed, if one is within
 /// 80 m.
-fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Option<(f64, f64)> {
+pub(super) fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Option<(f64, f64)> {
     let v = &vehicles[me];
     let here = element(v);
     let mut best: Option<(f64, f64)> = None;

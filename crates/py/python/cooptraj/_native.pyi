@@ -1,6 +1,8 @@
 """Type stubs of the native module (checked against the built module by tests/test_stubs.py)."""
 
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
 
 __version__: str
 
@@ -36,5 +38,20 @@ def collate(samples: Sequence[Dict[str, Any]]) -> Dict[str, Any]: ...
 def synth(out: str, scenes: int, seed: int) -> int:
     """Writes ``scenes`` synthetic scenes of ``seed`` (``forecasting/*.csv`` + ``map_files/``)
     into ``out``, in place (not atomic as a whole); returns the number written."""
+
+def csr_sum_rows(
+    ptr: "np.ndarray", cols: "np.ndarray", x: "np.ndarray", out: "np.ndarray", threads: int
+) -> None:
+    """``out[r] = sum of x[cols[k]] for k in ptr[r]..ptr[r + 1]``, in place: float32 or float64
+    C-contiguous ``x`` [N, d] and ``out`` [R, d], int64 ``ptr`` [R + 1] (from 0 to
+    ``len(cols)``, non-decreasing) and ``cols`` (rows of ``x``); ``threads`` >= 1. The result does
+    not depend on ``threads``. Raises ``ArgumentError`` naming the bad argument."""
+
+def csr_from_coo(
+    rows: "np.ndarray", cols: "np.ndarray", n_rows: int
+) -> Tuple["np.ndarray", "np.ndarray"]:
+    """The int64 CSR (``ptr`` [n_rows + 1], ``cols``) of the 0/1 pattern with entries
+    ``(rows[i], cols[i])``; a row keeps its entries in input order. Rows outside
+    ``[0, n_rows)`` raise ``ArgumentError``."""
 
 def _panic_for_tests() -> None: ...
