@@ -225,7 +225,7 @@ def test_bad_input_fails_before_training(
         ["--resume", str(tiny_checkpoint), "--preset", "small"],
         CheckpointError,
         str(tiny_checkpoint),
-        "'d': (32, 128)",
+        "'lane_layers': (2, 4)",
     )
     _fails_before_training(
         tmp_path, ["--resume", str(tiny_checkpoint), "--baseline"], CheckpointError, "baseline"
