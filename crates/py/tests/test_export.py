@@ -335,3 +335,23 @@ def test_cli(tmp_path: Path, batch: Dict[str, torch.Tensor]) -> None:
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     run = _cli(str(tmp_path / "junk.pt"), "--out", str(tmp_path / "x"))
     assert run.returncode == 1 and run.stderr.startswith("error: ") and "junk.pt" in run.stderr
+
+
+BUNDLED = Path(__file__).resolve().parents[3] / "models"
+
+
+@pytest.mark.parametrize(
+    "name, baseline", [("small-synth-v2", False), ("small-synth-v2-baseline", True)]
+)
+def test_bundled_weights_load_and_predict(name: str, baseline: bool) -> None:
+    """The committed default weights are a valid export of the ``small`` preset (the format has
+    not drifted from the loader) and give finite predictions whose probabilities sum to 1."""
+    model = cooptraj.load_model(BUNDLED / name)
+    assert model.config == config_from_preset("small", baseline=baseline)
+    assert count_parameters(model) == (370_846 if baseline else 450_398)
+    ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="eval", seed=0, theta_gt=1.0)
+    batch = cooptraj.to_torch(ds.batch(range(len(ds))))
+    with torch.no_grad():
+        pred = model.eval()(batch)
+    assert torch.isfinite(pred.traj).all() and torch.isfinite(pred.logits).all()
+    torch.testing.assert_close(pred.probs.sum(dim=1), torch.ones(pred.probs.shape[0]))
