@@ -3,13 +3,14 @@
 One step: indices -> ``dataset.batch`` (Rust builds and collates) -> ``cooptraj.to_torch`` ->
 ``CoopTrajNet.forward`` -> ``trajectory_loss`` -> ``backward`` -> ``Adam.step``.
 
-For each data set and preset, the fast LaneConv (the default) and the plain reference
-(gather / product / ``index_add`` per relation, ``impl="plain"``) train side by side in the same
-process from the same initial weights, one step each in turn, so that both see the same load on
-the machine. Reported per variant: the median step time and samples/s; the share of the step
-spent waiting for data, inline (``batch`` + ``to_torch`` in the step) and with ``dataset.loader``
-(built ahead in a background thread: the time ``next()`` waits, steady state, i.e. without the
-first batch of each loader epoch, and with it); the peak RSS during the step.
+For each data set and preset, the fast implementation (the default: native LaneConv aggregation,
+GroupNorm of rows as ``layer_norm``) and the plain PyG reference (gather / product /
+``index_add`` per relation, ``nn.GroupNorm``; ``set_impl(model, "plain")``) train side by side
+in the same process from the same initial weights, one step each in turn, so that both see the
+same load on the machine. Reported per variant: the median step time and samples/s; the share of
+the step spent waiting for data, inline (``batch`` + ``to_torch`` in the step) and with
+``dataset.loader`` (built ahead in a background thread: the time ``next()`` waits, steady state,
+i.e. without the first batch of each loader epoch, and with it); the peak RSS during the step.
 
 Data: ``cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")``, the 5 real
 fixture scenes (indices cycle over them to fill a batch; the loader, whose batches never exceed
@@ -192,7 +193,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=120.0, help="wall-time budget per pairing")
     ap.add_argument("--warmup", type=int, default=1, help="untimed steps per variant first")
     ap.add_argument("--datasets", default="synthetic,fixtures")
-    ap.add_argument("--impls", default="fast,plain", help="LaneConv implementations")
+    ap.add_argument("--impls", default="fast,plain", help="implementations (set_impl)")
     ap.add_argument("--no-loader", action="store_true", help="skip the dataset.loader runs")
     ap.add_argument("--threads", type=int, default=2, help="torch.set_num_threads")
     args = ap.parse_args()
@@ -245,7 +246,7 @@ def main() -> None:
 
     print()
     head = (
-        "| data set | preset | LaneConv | data | steps | step s (median) | samples/s "
+        "| data set | preset | impl | data | steps | step s (median) | samples/s "
         "| speed-up vs plain | data wait (steady) | data wait (all) | peak RSS GiB |"
     )
     print(head)
