@@ -1,11 +1,25 @@
 //! # cooptraj inference engine
 //!
 //! The exported network on CPU (faer), loading the trainer's `model.safetensors` and
-//! `model.json` (SPEC sections 4 and 6). So far it holds the kernel shared with the trainer:
-//! [`csr::sum_rows`], the LaneConv aggregation. The network itself lands with the inference
-//! issue.
+//! `model.json` (SPEC sections 4 and 6). So far it holds:
+//!
+//! - [`export::Export`]: an export opened and checked against the architecture it declares,
+//!   the weights memory-mapped ([`architecture::Architecture::expected_tensors`] derives every
+//!   tensor name and shape from SPEC section 4);
+//! - [`csr::sum_rows`]: the LaneConv aggregation, shared with the trainer's fast LaneConv.
+//!
+//! The forward pass lands with the inference issue.
+//!
+//! ```no_run
+//! let export = infer::export::Export::open("models/small-synth-v2")?;
+//! let w = export.tensor("head.0.weight")?;
+//! assert_eq!(w.len(), export.architecture.head_width * export.architecture.d);
+//! # Ok::<(), infer::Error>(())
+//! ```
 
+pub mod architecture;
 pub mod csr;
 pub mod error;
+pub mod export;
 
 pub use error::{Error, Result};

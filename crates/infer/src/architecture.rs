@@ -1,0 +1,347 @@
+//! The network's architecture as `model.json` describes it (`architecture`, SPEC section 6),
+//! and the tensors SPEC section 4 says such a network has: every name and shape, derived here
+//! independently of the exporter, so that a weights file is checked against the architecture
+//! rather than against its own listing.
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+
+/// The modules that may run after MapNet, in SPEC order (4.5).
+pub const MODULE_ORDER: [&str; 9] = [
+    "l2p", "p2p", "p2a", "a2l", "l2l", "t2l", "l2a", "a2a", "t2a",
+];
+
+/// The fields of `model.json`'s `architecture` that define the network (the trainer's
+/// `ModelConfig`); the derived facts beside them are not read.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Architecture {
+    /// Node feature width (paper 256).
+    pub d: usize,
+    /// GATv2 heads (paper 8); `heads * head_dim == d`.
+    pub heads: usize,
+    /// GATv2 channels per head (paper 32).
+    pub head_dim: usize,
+    /// Hidden width of the prediction head (paper 4096).
+    pub head_width: usize,
+    /// Dilations of the three TCN convolutions (paper 1, 3, 9).
+    pub tcn_dilations: Vec<usize>,
+    /// LaneConv layers in MapNet and L2L.
+    pub lane_layers: usize,
+    /// LaneConv layers in P2P.
+    pub path_layers: usize,
+    /// GATv2 layers per fusion module.
+    pub fusion_layers: usize,
+    /// Lane pre/suc dilation levels, 1..=6.
+    pub lane_dilations: usize,
+    /// Path pre/suc dilation levels, 1..=4.
+    pub path_dilations: usize,
+    /// Predicted modes M.
+    pub modes: usize,
+    /// Observed steps T_h (20).
+    pub history_steps: usize,
+    /// Predicted steps H (30).
+    pub future_steps: usize,
+    /// The modules after MapNet, a subsequence of [`MODULE_ORDER`].
+    pub modules: Vec<String>,
+    /// The paper's Baseline (no cooperative input).
+    pub baseline: bool,
+}
+
+/// One expected tensor: its state-dict name and shape.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TensorSpec {
+    /// The PyTorch state-dict key, e.g. `mapnet.rel.0.pre0.weight`.
+    pub name: String,
+    /// Its shape (PyTorch layout: Linear `[out, in]`, Conv1d `[out, in, kernel]`).
+    pub shape: Vec<usize>,
+}
+
+impl Architecture {
+    /// Checks the ranges SPEC section 4 and the trainer's `ModelConfig` allow; the error names
+    /// the field.
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &'static str, detail: String| Err(Error::Architecture { name, detail });
+        for (name, v) in [
+            ("d", self.d),
+            ("heads", self.heads),
+            ("head_dim", self.head_dim),
+            ("head_width", self.head_width),
+            ("lane_layers", self.lane_layers),
+            ("path_layers", self.path_layers),
+            ("fusion_layers", self.fusion_layers),
+            ("modes", self.modes),
+        ] {
+            if v == 0 {
+                return bad(name, "must be at least 1".into());
+            }
+        }
+        if self.heads * self.head_dim != self.d {
+            return bad(
+                "heads",
+                format!(
+                    "heads * head_dim = {} must equal d = {}",
+                    self.heads * self.head_dim,
+                    self.d
+                ),
+            );
+        }
+        if !self.d.is_multiple_of(2) {
+            return bad(
+                "d",
+                format!("{} must be even (the TCN's first width is d / 2)", self.d),
+            );
+        }
+        if !(1..=6).contains(&self.lane_dilations) {
+            return bad(
+                "lane_dilations",
+                format!("{} is outside 1..=6", self.lane_dilations),
+            );
+        }
+        if !(1..=4).contains(&self.path_dilations) {
+            return bad(
+                "path_dilations",
+                format!("{} is outside 1..=4", self.path_dilations),
+            );
+        }
+        if self.tcn_dilations.len() != 3 || self.tcn_dilations.contains(&0) {
+            return bad(
+                "tcn_dilations",
+                format!("{:?}: want three dilations >= 1", self.tcn_dilations),
+            );
+        }
+        if self.history_steps != 20 || self.future_steps != 30 {
+            return bad(
+                "history_steps",
+                format!(
+                    "{} + {} steps: the graphs carry 20 observed and 30 future steps",
+                    self.history_steps, self.future_steps
+                ),
+            );
+        }
+        let mut next = 0;
+        for m in &self.modules {
+            match MODULE_ORDER[next..].iter().position(|o| o == m) {
+                Some(k) => next += k + 1,
+                None => {
+                    return bad(
+                        "modules",
+                        format!("{m:?} is unknown or out of order; the order is {MODULE_ORDER:?}"),
+                    )
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether module `name` runs.
+    pub fn runs(&self, name: &str) -> bool {
+        self.modules.iter().any(|m| m == name)
+    }
+
+    /// Whether the path encoder exists (a module reads path nodes).
+    pub fn uses_paths(&self) -> bool {
+        ["l2p", "p2p", "p2a"].iter().any(|m| self.runs(m))
+    }
+
+    /// LaneConv relation names of MapNet and L2L: `pre0.., suc0.., left, right`.
+    pub fn lane_relations(&self) -> Vec<String> {
+        let mut r = dilated(self.lane_dilations);
+        r.extend(["left".to_string(), "right".to_string()]);
+        r
+    }
+
+    /// LaneConv relation names of P2P: `pre0.., suc0..`.
+    pub fn path_relations(&self) -> Vec<String> {
+        dilated(self.path_dilations)
+    }
+
+    /// The width of the head's output: `M * H * 2` offsets and `M` logits.
+    pub fn output_width(&self) -> usize {
+        self.modes * self.future_steps * 2 + self.modes
+    }
+
+    /// Every tensor of such a network, in PyTorch state-dict order (SPEC 4 and 6). Call
+    /// [`Architecture::check`] first.
+    pub fn expected_tensors(&self) -> Vec<TensorSpec> {
+        let d = self.d;
+        let mut out = Vec::new();
+        let mut push = |name: String, shape: &[usize]| {
+            out.push(TensorSpec {
+                name,
+                shape: shape.to_vec(),
+            })
+        };
+        let widths = [3, d / 2, d, d];
+        for i in 0..3 {
+            push(
+                format!("tcn.convs.{i}.weight"),
+                &[widths[i + 1], widths[i], 3],
+            );
+        }
+        for i in 0..3 {
+            push(format!("tcn.norms.{i}.weight"), &[widths[i + 1]]);
+            push(format!("tcn.norms.{i}.bias"), &[widths[i + 1]]);
+        }
+        let encoder = |push: &mut dyn FnMut(String, &[usize]), name: &str, n_feat: usize| {
+            for (part, n_in) in [("pos", 2), ("feat", n_feat)] {
+                let p = format!("{name}.{part}");
+                push(format!("{p}.fc1.weight"), &[d, n_in]);
+                push(format!("{p}.fc1.bias"), &[d]);
+                push(format!("{p}.fc2.weight"), &[d, d]);
+                push(format!("{p}.norm.weight"), &[d]);
+                push(format!("{p}.norm.bias"), &[d]);
+            }
+        };
+        let lane_conv =
+            |push: &mut dyn FnMut(String, &[usize]), name: &str, rel: &[String], layers: usize| {
+                for i in 0..layers {
+                    push(format!("{name}.ctr.{i}.weight"), &[d, d]);
+                }
+                for i in 0..layers {
+                    for r in rel {
+                        push(format!("{name}.rel.{i}.{r}.weight"), &[d, d]);
+                    }
+                }
+                for (part, has_bias) in [("norm1", true), ("out", false), ("norm2", true)] {
+                    for i in 0..layers {
+                        if has_bias {
+                            push(format!("{name}.{part}.{i}.weight"), &[d]);
+                            push(format!("{name}.{part}.{i}.bias"), &[d]);
+                        } else {
+                            push(format!("{name}.{part}.{i}.weight"), &[d, d]);
+                        }
+                    }
+                }
+            };
+        let (heads, hd, layers) = (self.heads, self.head_dim, self.fusion_layers);
+        let fusion = |push: &mut dyn FnMut(String, &[usize]), name: &str| {
+            let edge_dim = if name.starts_with('t') { 4 } else { 3 };
+            for i in 0..layers {
+                let p = format!("{name}.att.{i}");
+                push(format!("{p}.att"), &[1, heads, hd]);
+                push(format!("{p}.bias"), &[d]);
+                push(format!("{p}.lin_l.weight"), &[d, d]);
+                push(format!("{p}.lin_l.bias"), &[d]);
+                push(format!("{p}.lin_r.weight"), &[d, d]);
+                push(format!("{p}.lin_r.bias"), &[d]);
+                push(format!("{p}.lin_edge.weight"), &[d, edge_dim]);
+            }
+            for i in 0..layers {
+                push(format!("{name}.self_proj.{i}.weight"), &[d, d]);
+            }
+            for (part, has_bias) in [("norm1", true), ("out", false), ("norm2", true)] {
+                for i in 0..layers {
+                    if has_bias {
+                        push(format!("{name}.{part}.{i}.weight"), &[d]);
+                        push(format!("{name}.{part}.{i}.bias"), &[d]);
+                    } else {
+                        push(format!("{name}.{part}.{i}.weight"), &[d, d]);
+                    }
+                }
+            }
+        };
+        encoder(&mut push, "lane_enc", 6);
+        lane_conv(
+            &mut push,
+            "mapnet",
+            &self.lane_relations(),
+            self.lane_layers,
+        );
+        if self.uses_paths() {
+            encoder(&mut push, "path_enc", 2);
+        }
+        for m in &self.modules {
+            match m.as_str() {
+                "p2p" => lane_conv(&mut push, "p2p", &self.path_relations(), self.path_layers),
+                "l2l" => lane_conv(&mut push, "l2l", &self.lane_relations(), self.lane_layers),
+                other => fusion(&mut push, other),
+            }
+        }
+        push("head.0.weight".into(), &[self.head_width, d]);
+        push("head.0.bias".into(), &[self.head_width]);
+        push(
+            "head.2.weight".into(),
+            &[self.output_width(), self.head_width],
+        );
+        push("head.2.bias".into(), &[self.output_width()]);
+        out
+    }
+
+    /// The number of parameters: the sum of the expected tensors' sizes.
+    pub fn parameter_count(&self) -> usize {
+        self.expected_tensors()
+            .iter()
+            .map(|t| t.shape.iter().product::<usize>())
+            .sum()
+    }
+}
+
+fn dilated(levels: usize) -> Vec<String> {
+    (0..levels)
+        .map(|k| format!("pre{k}"))
+        .chain((0..levels).map(|k| format!("suc{k}")))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's configuration (SPEC 4): d 256, 8 x 32 heads, head width 4096.
+    pub(crate) fn paper(baseline: bool) -> Architecture {
+        let modules: &[&str] = if baseline {
+            &["a2l", "l2l", "l2a", "a2a"]
+        } else {
+            &MODULE_ORDER
+        };
+        Architecture {
+            d: 256,
+            heads: 8,
+            head_dim: 32,
+            head_width: 4096,
+            tcn_dilations: vec![1, 3, 9],
+            lane_layers: 4,
+            path_layers: 4,
+            fusion_layers: 2,
+            lane_dilations: 6,
+            path_dilations: 4,
+            modes: 6,
+            history_steps: 20,
+            future_steps: 30,
+            modules: modules.iter().map(|s| s.to_string()).collect(),
+            baseline,
+        }
+    }
+
+    #[test]
+    fn paper_parameter_counts_are_those_of_the_issue() {
+        // 17,850,606 and 12,970,734: the counts issue 9 states for SPEC section 4.
+        assert_eq!(paper(false).parameter_count(), 17_850_606);
+        assert_eq!(paper(true).parameter_count(), 12_970_734);
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let t = paper(false).expected_tensors();
+        let names: std::collections::HashSet<_> = t.iter().map(|t| &t.name).collect();
+        assert_eq!(names.len(), t.len());
+    }
+
+    #[test]
+    fn bad_architectures_name_the_field() {
+        let err = |f: fn(&mut Architecture)| {
+            let mut a = paper(false);
+            f(&mut a);
+            a.check().unwrap_err().to_string()
+        };
+        assert!(err(|a| a.heads = 7).contains("heads"));
+        assert!(err(|a| a.lane_dilations = 7).contains("lane_dilations"));
+        assert!(err(|a| a.modules = vec!["p2p".into(), "l2p".into()]).contains("out of order"));
+        assert!(err(|a| a.modules = vec!["x2y".into()]).contains("unknown"));
+        assert!(err(|a| a.d = 0).contains("d"));
+        assert!(err(|a| a.tcn_dilations = vec![1, 3]).contains("tcn_dilations"));
+        paper(false).check().unwrap();
+        paper(true).check().unwrap();
+    }
+}

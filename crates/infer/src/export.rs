@@ -1,0 +1,215 @@
+//! Loading an export (`docs/export-format.md`, SPEC section 6): `DIR/model.json` and
+//! `DIR/model.safetensors`, the weights memory-mapped, never copied on a little-endian machine.
+//!
+//! [`Export::open`] checks, in this order, and reports the first failure by name:
+//! the files exist and read; `model.json` is JSON with `format` `"cooptraj-model"` and a known
+//! `format_version`; its `architecture` is valid ([`Architecture::check`]); `model.safetensors`
+//! has the size `model.json` records and parses as safetensors (a truncated file fails here);
+//! every tensor the architecture implies is present as `F32` with its shape, and there is no
+//! other tensor.
+
+use std::borrow::Cow;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use memmap2::Mmap;
+use safetensors::{Dtype, SafeTensors};
+use serde::Deserialize;
+
+use crate::architecture::{Architecture, TensorSpec};
+use crate::error::{Error, Result};
+
+/// The export format versions this engine reads.
+pub const FORMAT_VERSIONS: [u64; 1] = [1];
+
+/// The parts of `model.json` the engine reads.
+#[derive(Deserialize)]
+struct ModelJson {
+    architecture: Architecture,
+    weights: WeightsJson,
+}
+
+#[derive(Deserialize)]
+struct WeightsJson {
+    file: String,
+    bytes: u64,
+}
+
+/// An opened, checked export: the architecture and the memory-mapped weights.
+pub struct Export {
+    /// The network's architecture, from `model.json`.
+    pub architecture: Architecture,
+    weights_path: PathBuf,
+    map: Mmap,
+    /// The tensors in state-dict order, each with the byte range of its data in `map`.
+    tensors: Vec<(TensorSpec, std::ops::Range<usize>)>,
+}
+
+fn format_error(path: &Path, detail: impl Into<String>) -> Error {
+    Error::Format {
+        path: path.to_path_buf(),
+        detail: detail.into(),
+    }
+}
+
+impl Export {
+    /// Opens the export in folder `dir` and checks it (module docs).
+    pub fn open(dir: impl AsRef<Path>) -> Result<Self> {
+        let dir = dir.as_ref();
+        let json_path = dir.join("model.json");
+        let text = std::fs::read_to_string(&json_path).map_err(|source| Error::Io {
+            path: json_path.clone(),
+            source,
+        })?;
+        let value: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| format_error(&json_path, format!("not JSON: {e}")))?;
+        match value.get("format").and_then(|f| f.as_str()) {
+            Some("cooptraj-model") => {}
+            other => {
+                return Err(format_error(
+                    &json_path,
+                    format!("format is {other:?}, expected \"cooptraj-model\""),
+                ))
+            }
+        }
+        let version = value.get("format_version").and_then(|v| v.as_u64());
+        if !version.is_some_and(|v| FORMAT_VERSIONS.contains(&v)) {
+            return Err(format_error(
+                &json_path,
+                format!(
+                    "unsupported format_version {}; this engine reads {FORMAT_VERSIONS:?}",
+                    value
+                        .get("format_version")
+                        .map_or("(missing)".into(), |v| v.to_string())
+                ),
+            ));
+        }
+        let json: ModelJson =
+            serde_json::from_value(value).map_err(|e| format_error(&json_path, e.to_string()))?;
+        json.architecture.check()?;
+        if json.weights.file != "model.safetensors" {
+            return Err(format_error(
+                &json_path,
+                format!(
+                    "weights.file is {:?}, expected \"model.safetensors\"",
+                    json.weights.file
+                ),
+            ));
+        }
+
+        let weights_path = dir.join("model.safetensors");
+        let io = |source| Error::Io {
+            path: weights_path.clone(),
+            source,
+        };
+        let file = File::open(&weights_path).map_err(io)?;
+        let len = file.metadata().map_err(io)?.len();
+        if len != json.weights.bytes {
+            return Err(format_error(
+                &weights_path,
+                format!(
+                    "{len} bytes, but model.json records {} (truncated, or not this export's weights)",
+                    json.weights.bytes
+                ),
+            ));
+        }
+        // SAFETY: the map is read-only; the documented precondition of `open` is that the export
+        // is not modified while it is open (the exporter replaces files by rename, which leaves
+        // a mapped file intact).
+        let map = unsafe { Mmap::map(&file) }.map_err(io)?;
+        let tensors = check_tensors(&weights_path, &map, &json.architecture)?;
+        Ok(Export {
+            architecture: json.architecture,
+            weights_path,
+            map,
+            tensors,
+        })
+    }
+
+    /// The tensors in state-dict order (names and shapes as the architecture implies).
+    pub fn tensors(&self) -> impl Iterator<Item = &TensorSpec> {
+        self.tensors.iter().map(|(t, _)| t)
+    }
+
+    /// The values of tensor `name`, row-major in its PyTorch shape: borrowed from the mapped file
+    /// when its data is 4-byte aligned on a little-endian machine (always, for files the
+    /// exporter writes), else decoded into a copy.
+    pub fn tensor(&self, name: &str) -> Result<Cow<'_, [f32]>> {
+        let (_, range) = self
+            .tensors
+            .iter()
+            .find(|(t, _)| t.name == name)
+            .ok_or_else(|| Error::Tensor {
+                path: self.weights_path.clone(),
+                name: name.to_string(),
+                detail: "not in this architecture".into(),
+            })?;
+        let bytes = &self.map[range.clone()];
+        if cfg!(target_endian = "little") {
+            if let Ok(values) = bytemuck::try_cast_slice::<u8, f32>(bytes) {
+                return Ok(Cow::Borrowed(values));
+            }
+        }
+        Ok(Cow::Owned(
+            bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+        ))
+    }
+}
+
+/// Parses the safetensors header and checks it against the architecture's tensors; returns
+/// their data ranges in state-dict order.
+fn check_tensors(
+    path: &Path,
+    map: &[u8],
+    arch: &Architecture,
+) -> Result<Vec<(TensorSpec, std::ops::Range<usize>)>> {
+    let st = SafeTensors::deserialize(map)
+        .map_err(|e| format_error(path, format!("not a valid safetensors file: {e}")))?;
+    let tensor_error = |name: &str, detail: String| Error::Tensor {
+        path: path.to_path_buf(),
+        name: name.to_string(),
+        detail,
+    };
+    let expected = arch.expected_tensors();
+    let mut out = Vec::with_capacity(expected.len());
+    for spec in expected {
+        let view = st
+            .tensor(&spec.name)
+            .map_err(|_| tensor_error(&spec.name, "missing".into()))?;
+        if view.dtype() != Dtype::F32 {
+            return Err(tensor_error(
+                &spec.name,
+                format!("dtype {:?}, expected F32", view.dtype()),
+            ));
+        }
+        if view.shape() != spec.shape.as_slice() {
+            return Err(tensor_error(
+                &spec.name,
+                format!("shape {:?}, expected {:?}", view.shape(), spec.shape),
+            ));
+        }
+        let data = view.data();
+        let start = data.as_ptr() as usize - map.as_ptr() as usize;
+        out.push((spec, start..start + data.len()));
+    }
+    if st.len() != out.len() {
+        let mut extra: Vec<String> = st
+            .names()
+            .into_iter()
+            .filter(|n| !out.iter().any(|(t, _)| t.name == *n))
+            .map(str::to_string)
+            .collect();
+        extra.sort();
+        return Err(tensor_error(
+            &extra[0],
+            format!(
+                "not part of this architecture ({} such tensors)",
+                extra.len()
+            ),
+        ));
+    }
+    Ok(out)
+}
