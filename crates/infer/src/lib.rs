@@ -6,9 +6,11 @@
 //! - [`export::Export`]: an export opened and checked against the architecture it declares,
 //!   the weights memory-mapped ([`architecture::Architecture::expected_tensors`] derives every
 //!   tensor name and shape from SPEC section 4);
-//! - [`csr::sum_rows`]: the LaneConv aggregation, shared with the trainer's fast LaneConv.
+//! - [`csr::sum_rows`]: the LaneConv aggregation, shared with the trainer's fast LaneConv;
+//! - [`tcn::Tcn`]: the actor TCN in faer (matmul over shifted windows), equal to PyTorch within
+//!   1e-4 relative (`tests/tcn_parity.rs`).
 //!
-//! The forward pass lands with the inference issue.
+//! The rest of the forward pass lands with the inference issue.
 //!
 //! ```no_run
 //! let export = infer::export::Export::open("models/small-synth-v2")?;
@@ -21,5 +23,6 @@ pub mod architecture;
 pub mod csr;
 pub mod error;
 pub mod export;
+pub mod tcn;
 
 pub use error::{Error, Result};
