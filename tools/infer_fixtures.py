@@ -8,6 +8,11 @@ module returns, as safetensors.
 ``tcn_tiny.safetensors``: the TCN's weights under their state-dict names, ``input.actor_seq``
 [8, 3, 50] (the first 8 actors of the five fixture scenes in training mode, seed 0) and
 ``output.tcn`` [8, 32, 50].
+
+``tiny/``: the same network exported (``model.json`` + ``model.safetensors``), and
+``lanes_tiny.safetensors``: for the fixture scene with the fewest lane nodes, the lane encoder's
+inputs ``input.lane_pos`` [N, 2] and ``input.lane_feat`` [N, 6], the 14 lane relations
+``input.lane_<rel>`` (int64 [2, E]), and ``output.lane_enc`` and ``output.mapnet`` [N, 32].
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ from pathlib import Path
 
 import cooptraj
 import torch
+from cooptraj.export import export_model
 from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn.layers import relation_edges
 from safetensors.torch import save_file
 
 REPO = Path(__file__).resolve().parents[1]
@@ -48,6 +55,34 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     save_file(tensors, str(OUT / "tcn_tiny.safetensors"))
     print(f"wrote {OUT / 'tcn_tiny.safetensors'}: {sorted(tensors)}")
+
+    export_model(model, OUT / "tiny")
+    lanes = [ds[i]["lane_ctr"].shape[0] for i in range(len(ds))]
+    one = cooptraj.to_torch(ds.batch([lanes.index(min(lanes))]))
+    pos = one["lane_ctr"]
+    feat = torch.cat(
+        [
+            one["lane_vec"],
+            one["lane_turn"],
+            one["lane_control"][:, None],
+            one["lane_intersect"][:, None],
+        ],
+        dim=1,
+    )
+    edges = relation_edges(one, "lane", 6, ["lane_left", "lane_right"])
+    names = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]
+    with torch.no_grad():
+        enc = model.lane_enc(pos, feat)
+        mapnet = model.mapnet(enc, edges)
+    io = {
+        "input.lane_pos": pos,
+        "input.lane_feat": feat,
+        "output.lane_enc": enc,
+        "output.mapnet": mapnet,
+    }
+    io.update({f"input.lane_{n}": e.contiguous() for n, e in zip(names, edges)})
+    save_file({k: v.contiguous() for k, v in io.items()}, str(OUT / "lanes_tiny.safetensors"))
+    print(f"wrote {OUT / 'tiny'} and {OUT / 'lanes_tiny.safetensors'} ({pos.shape[0]} lane nodes)")
 
 
 if __name__ == "__main__":

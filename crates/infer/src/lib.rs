@@ -8,7 +8,9 @@
 //!   tensor name and shape from SPEC section 4);
 //! - [`csr::sum_rows`]: the LaneConv aggregation, shared with the trainer's fast LaneConv;
 //! - [`tcn::Tcn`]: the actor TCN in faer (matmul over shifted windows), equal to PyTorch within
-//!   1e-4 relative (`tests/tcn_parity.rs`).
+//!   1e-4 relative (`tests/tcn_parity.rs`);
+//! - [`encoder::NodeEncoder`] and [`lane_conv::LaneConvBlock`] (on [`dense`] layers), equal to
+//!   PyTorch within 1e-4 relative on a real scene's lanes (`tests/lanes_parity.rs`).
 //!
 //! The rest of the forward pass lands with the inference issue.
 //!
@@ -21,8 +23,11 @@
 
 pub mod architecture;
 pub mod csr;
+pub mod dense;
+pub mod encoder;
 pub mod error;
 pub mod export;
+pub mod lane_conv;
 pub mod tcn;
 
 pub use error::{Error, Result};

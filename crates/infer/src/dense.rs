@@ -1,0 +1,133 @@
+//! Row-wise building blocks on `[N, C]` row-major arrays: `Linear` (a faer matmul),
+//! GroupNorm(1, C) per row and ReLU.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+use crate::error::{Error, Result};
+use crate::export::Export;
+
+/// GroupNorm epsilon (SPEC 4).
+pub const GN_EPS: f32 = 1e-5;
+
+/// `y = x W^T (+ b)`, PyTorch's `nn.Linear`.
+#[derive(Debug, Clone)]
+pub struct Linear {
+    /// `[n_out, n_in]` row-major.
+    pub weight: Vec<f32>,
+    /// `[n_out]`, if the layer has a bias.
+    pub bias: Option<Vec<f32>>,
+    /// Input width.
+    pub n_in: usize,
+    /// Output width.
+    pub n_out: usize,
+}
+
+impl Linear {
+    /// `name.weight` (and `name.bias` if `bias`) of an export, `[n_out, n_in]`.
+    pub fn from_export(
+        export: &Export,
+        name: &str,
+        n_in: usize,
+        n_out: usize,
+        bias: bool,
+    ) -> Result<Self> {
+        let weight = export.tensor(&format!("{name}.weight"))?.into_owned();
+        let bias = if bias {
+            Some(export.tensor(&format!("{name}.bias"))?.into_owned())
+        } else {
+            None
+        };
+        Self::new(weight, bias, n_in, n_out)
+    }
+
+    /// A layer from raw values; checks the lengths.
+    pub fn new(
+        weight: Vec<f32>,
+        bias: Option<Vec<f32>>,
+        n_in: usize,
+        n_out: usize,
+    ) -> Result<Self> {
+        if weight.len() != n_in * n_out || bias.as_ref().is_some_and(|b| b.len() != n_out) {
+            return Err(Error::invalid(
+                "weight",
+                format!("does not fit [{n_out}, {n_in}]"),
+            ));
+        }
+        Ok(Linear {
+            weight,
+            bias,
+            n_in,
+            n_out,
+        })
+    }
+
+    /// `out = x W^T + b` for `rows` rows of `x`; `accumulate` adds to `out` instead.
+    pub fn apply(&self, x: &[f32], rows: usize, out: &mut [f32], accumulate: bool) {
+        debug_assert_eq!(x.len(), rows * self.n_in);
+        debug_assert_eq!(out.len(), rows * self.n_out);
+        if rows == 0 {
+            return;
+        }
+        let accum = if accumulate {
+            Accum::Add
+        } else {
+            Accum::Replace
+        };
+        matmul(
+            MatMut::from_row_major_slice_mut(out, rows, self.n_out),
+            accum,
+            MatRef::from_row_major_slice(x, rows, self.n_in),
+            MatRef::from_row_major_slice(&self.weight, self.n_out, self.n_in).transpose(),
+            1.0,
+            Par::Seq,
+        );
+        if let Some(b) = &self.bias {
+            for row in out.chunks_exact_mut(self.n_out) {
+                for (v, b) in row.iter_mut().zip(b) {
+                    *v += b;
+                }
+            }
+        }
+    }
+}
+
+/// GroupNorm(1, C) weights.
+#[derive(Debug, Clone)]
+pub struct GroupNorm {
+    /// `[C]`.
+    pub weight: Vec<f32>,
+    /// `[C]`.
+    pub bias: Vec<f32>,
+}
+
+impl GroupNorm {
+    /// `name.weight`, `name.bias` of an export.
+    pub fn from_export(export: &Export, name: &str) -> Result<Self> {
+        Ok(GroupNorm {
+            weight: export.tensor(&format!("{name}.weight"))?.into_owned(),
+            bias: export.tensor(&format!("{name}.bias"))?.into_owned(),
+        })
+    }
+
+    /// Normalises each row of `x` (`[N, C]`) over its C values (mean, biased variance, in f64),
+    /// then applies the per-channel affine map.
+    pub fn apply_rows(&self, x: &mut [f32]) {
+        let c = self.weight.len();
+        for row in x.chunks_exact_mut(c) {
+            let mean = row.iter().map(|&v| v as f64).sum::<f64>() / c as f64;
+            let var = row.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / c as f64;
+            let inv = 1.0 / (var + GN_EPS as f64).sqrt();
+            for ((v, w), b) in row.iter_mut().zip(&self.weight).zip(&self.bias) {
+                *v = ((*v as f64 - mean) * inv * *w as f64 + *b as f64) as f32;
+            }
+        }
+    }
+}
+
+/// `x = max(x, 0)` in place.
+pub fn relu(x: &mut [f32]) {
+    for v in x {
+        *v = v.max(0.0);
+    }
+}
