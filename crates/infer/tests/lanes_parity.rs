@@ -7,42 +7,13 @@ use infer::export::Export;
 use infer::lane_conv::{LaneConvBlock, Relations};
 use safetensors::SafeTensors;
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
-
-fn values<T: Copy>(
-    st: &SafeTensors<'_>,
-    name: &str,
-    decode: fn(&[u8]) -> T,
-    size: usize,
-) -> (Vec<usize>, Vec<T>) {
-    let v = st
-        .tensor(name)
-        .unwrap_or_else(|_| panic!("fixture lacks {name}"));
-    (
-        v.shape().to_vec(),
-        v.data().chunks_exact(size).map(decode).collect(),
-    )
-}
-
-fn f32s(st: &SafeTensors<'_>, name: &str) -> (Vec<usize>, Vec<f32>) {
-    values(st, name, |b| f32::from_le_bytes(b.try_into().unwrap()), 4)
-}
-
-fn assert_close(got: &[f32], want: &[f32], what: &str) {
-    assert_eq!(got.len(), want.len(), "{what}: length");
-    let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
-    for (i, (a, b)) in got.iter().zip(want).enumerate() {
-        assert!(
-            (a - b).abs() <= 1e-4 * b.abs().max(1e-2 * scale),
-            "{what} element {i}: rust {a}, torch {b}"
-        );
-    }
-}
+mod common;
+use common::{assert_close, f32s, i64s, read_fixture, FIXTURES};
 
 #[test]
 fn lane_encoder_and_mapnet_match_pytorch_within_1e_4_relative() {
     let export = Export::open(format!("{FIXTURES}/tiny")).unwrap();
-    let bytes = std::fs::read(format!("{FIXTURES}/lanes_tiny.safetensors")).unwrap();
+    let bytes = read_fixture("lanes_tiny.safetensors");
     let st = SafeTensors::deserialize(&bytes).unwrap();
     let (shape, pos) = f32s(&st, "input.lane_pos");
     let n = shape[0];
@@ -57,15 +28,7 @@ fn lane_encoder_and_mapnet_match_pytorch_within_1e_4_relative() {
     let names = arch.lane_relations();
     let edges: Vec<Vec<i64>> = names
         .iter()
-        .map(|r| {
-            values(
-                &st,
-                &format!("input.lane_{r}"),
-                |b| i64::from_le_bytes(b.try_into().unwrap()),
-                8,
-            )
-            .1
-        })
+        .map(|r| i64s(&st, &format!("input.lane_{r}")).1)
         .collect();
     assert!(
         edges[0].len() > 100 && edges[12].len() > 10,

@@ -4,25 +4,12 @@
 use infer::tcn::{Tcn, TcnScratch};
 use safetensors::SafeTensors;
 
-fn f32s(st: &SafeTensors<'_>, name: &str) -> (Vec<usize>, Vec<f32>) {
-    let v = st
-        .tensor(name)
-        .unwrap_or_else(|_| panic!("fixture lacks {name}"));
-    let data = v
-        .data()
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
-    (v.shape().to_vec(), data)
-}
+mod common;
+use common::{assert_close, f32s, read_fixture};
 
 #[test]
 fn tcn_matches_pytorch_within_1e_4_relative() {
-    let bytes = std::fs::read(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/tcn_tiny.safetensors"
-    ))
-    .expect("tests/fixtures/tcn_tiny.safetensors: run tools/infer_fixtures.py");
+    let bytes = read_fixture("tcn_tiny.safetensors");
     let st = SafeTensors::deserialize(&bytes).unwrap();
     let conv = |i: usize| f32s(&st, &format!("tcn.convs.{i}.weight")).1;
     let norm = |i: usize| {
@@ -44,14 +31,7 @@ fn tcn_matches_pytorch_within_1e_4_relative() {
     assert_eq!(shape, [8, 32, 50]);
     let (mut out, mut scratch) = (Vec::new(), TcnScratch::default());
     tcn.forward(&seq, &mut out, &mut scratch).unwrap();
-    assert_eq!(out.len(), want.len());
-    let scale = want.iter().fold(0f32, |m, v| m.max(v.abs()));
-    for (i, (a, b)) in out.iter().zip(&want).enumerate() {
-        assert!(
-            (a - b).abs() <= 1e-4 * b.abs().max(1e-2 * scale),
-            "element {i}: rust {a}, torch {b}"
-        );
-    }
+    assert_close(&out, &want, "tcn");
     // A second call reuses the scratch buffers and gives the same bits.
     let mut again = Vec::new();
     tcn.forward(&seq, &mut again, &mut scratch).unwrap();
