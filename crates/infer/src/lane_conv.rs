@@ -24,6 +24,15 @@ pub struct LaneConvBlock {
     d: usize,
 }
 
+/// Reusable buffers of [`LaneConvBlock::apply`]: three `[N, d]` arrays, grown on demand, so that
+/// steady-state inference allocates nothing per layer.
+#[derive(Debug, Default)]
+pub struct LaneConvScratch {
+    t: Vec<f32>,
+    agg: Vec<f32>,
+    y: Vec<f32>,
+}
+
 /// The relations of a block as CSR patterns over the target nodes (`rows = targets`,
 /// `cols = sources`), built once per graph and shared by every layer (and by MapNet and L2L).
 #[derive(Debug, Clone)]
@@ -85,7 +94,12 @@ impl LaneConvBlock {
     }
 
     /// Runs the block on `x` (`[N, d]`, in place) over `relations` (one per weight, in order).
-    pub fn apply(&self, x: &mut [f32], relations: &Relations) -> Result<()> {
+    pub fn apply(
+        &self,
+        x: &mut [f32],
+        relations: &Relations,
+        scratch: &mut LaneConvScratch,
+    ) -> Result<()> {
         let (n, d) = (relations.nodes, self.d);
         if x.len() != n * d {
             return Err(Error::invalid(
@@ -103,21 +117,24 @@ impl LaneConvBlock {
                 "one edge set per relation weight",
             ));
         }
-        let (mut t, mut agg, mut y) = (vec![0.0; n * d], vec![0.0; n * d], vec![0.0; n * d]);
+        let LaneConvScratch { t, agg, y } = scratch;
+        for buf in [&mut *t, &mut *agg, &mut *y] {
+            buf.resize(n * d, 0.0);
+        }
         for l in &self.layers {
-            l.ctr.apply(x, n, &mut t, false);
+            l.ctr.apply(x, n, t, false);
             for (w, csr) in l.rel.iter().zip(&relations.csr) {
                 if csr.cols.is_empty() {
                     continue;
                 }
-                sum_rows(&csr.ptr, &csr.cols, x, d, &mut agg, 1)?;
-                w.apply(&agg, n, &mut t, true);
+                sum_rows(&csr.ptr, &csr.cols, x, d, agg, 1)?;
+                w.apply(agg, n, t, true);
             }
-            l.norm1.apply_rows(&mut t);
-            relu(&mut t);
-            l.out.apply(&t, n, &mut y, false);
-            l.norm2.apply_rows(&mut y);
-            for (xv, yv) in x.iter_mut().zip(&y) {
+            l.norm1.apply_rows(t);
+            relu(t);
+            l.out.apply(t, n, y, false);
+            l.norm2.apply_rows(y);
+            for (xv, yv) in x.iter_mut().zip(y.iter()) {
                 *xv = (*xv + yv).max(0.0);
             }
         }

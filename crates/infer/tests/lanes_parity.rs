@@ -4,7 +4,7 @@
 
 use infer::encoder::NodeEncoder;
 use infer::export::Export;
-use infer::lane_conv::{LaneConvBlock, Relations};
+use infer::lane_conv::{LaneConvBlock, LaneConvScratch, Relations};
 use safetensors::SafeTensors;
 
 mod common;
@@ -38,9 +38,14 @@ fn lane_encoder_and_mapnet_match_pytorch_within_1e_4_relative() {
     let relations = Relations::new(&refs, n).unwrap();
     let mapnet = LaneConvBlock::from_export(&export, "mapnet", &names, arch.lane_layers).unwrap();
     // MapNet runs on PyTorch's encoder output, so that this compares MapNet alone.
+    let mut scratch = LaneConvScratch::default();
     let mut x = f32s(&st, "output.lane_enc").1;
-    mapnet.apply(&mut x, &relations).unwrap();
+    mapnet.apply(&mut x, &relations, &mut scratch).unwrap();
     assert_close(&x, &f32s(&st, "output.mapnet").1, "mapnet");
+    // Reused buffers give the same bits.
+    let mut again = f32s(&st, "output.lane_enc").1;
+    mapnet.apply(&mut again, &relations, &mut scratch).unwrap();
+    assert_eq!(again, x);
 
     // Bad edges are named, never a panic.
     let bad: Vec<i64> = vec![0, n as i64, 1, 2];
@@ -50,5 +55,7 @@ fn lane_encoder_and_mapnet_match_pytorch_within_1e_4_relative() {
         .unwrap_err()
         .to_string()
         .contains("edges"));
-    assert!(mapnet.apply(&mut x[..10].to_vec(), &relations).is_err());
+    assert!(mapnet
+        .apply(&mut x[..10].to_vec(), &relations, &mut scratch)
+        .is_err());
 }
