@@ -97,8 +97,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("per_scene", type=Path, help="per_scene.csv of cooptraj.evaluate")
     ap.add_argument("--scenes", type=Path, required=True, help="the evaluated scene CSV folder")
-    ap.add_argument("--surprise", type=float, default=2.0, help="metres (default 2)")
+    ap.add_argument("--surprise", type=float, default=2.0, help="metres, in [0, 100] (default 2)")
     args = ap.parse_args(argv)
+    if not (math.isfinite(args.surprise) and 0.0 <= args.surprise <= 100.0):
+        ap.error(f"--surprise {args.surprise}: must be in [0, 100] metres")
 
     with open(args.per_scene, newline="") as f:
         table = list(csv.DictReader(f))

@@ -203,16 +203,7 @@ impl Architecture {
                         push(format!("{name}.rel.{i}.{r}.weight"), &[d, d]);
                     }
                 }
-                for (part, has_bias) in [("norm1", true), ("out", false), ("norm2", true)] {
-                    for i in 0..layers {
-                        if has_bias {
-                            push(format!("{name}.{part}.{i}.weight"), &[d]);
-                            push(format!("{name}.{part}.{i}.bias"), &[d]);
-                        } else {
-                            push(format!("{name}.{part}.{i}.weight"), &[d, d]);
-                        }
-                    }
-                }
+                residual_tail(push, name, layers, d);
             };
         let (heads, hd, layers) = (self.heads, self.head_dim, self.fusion_layers);
         let fusion = |push: &mut dyn FnMut(String, &[usize]), name: &str| {
@@ -230,16 +221,7 @@ impl Architecture {
             for i in 0..layers {
                 push(format!("{name}.self_proj.{i}.weight"), &[d, d]);
             }
-            for (part, has_bias) in [("norm1", true), ("out", false), ("norm2", true)] {
-                for i in 0..layers {
-                    if has_bias {
-                        push(format!("{name}.{part}.{i}.weight"), &[d]);
-                        push(format!("{name}.{part}.{i}.bias"), &[d]);
-                    } else {
-                        push(format!("{name}.{part}.{i}.weight"), &[d, d]);
-                    }
-                }
-            }
+            residual_tail(push, name, layers, d);
         };
         encoder(&mut push, "lane_enc", 6);
         lane_conv(
@@ -274,6 +256,21 @@ impl Architecture {
             .iter()
             .map(|t| t.shape.iter().product::<usize>())
             .sum()
+    }
+}
+
+/// The tensors every LaneConv and fusion layer ends with: `norm1` (GN), `out` (W_2, no bias)
+/// and `norm2` (GN), each per layer, in state-dict order.
+fn residual_tail(push: &mut dyn FnMut(String, &[usize]), name: &str, layers: usize, d: usize) {
+    for (part, is_norm) in [("norm1", true), ("out", false), ("norm2", true)] {
+        for i in 0..layers {
+            if is_norm {
+                push(format!("{name}.{part}.{i}.weight"), &[d]);
+                push(format!("{name}.{part}.{i}.bias"), &[d]);
+            } else {
+                push(format!("{name}.{part}.{i}.weight"), &[d, d]);
+            }
+        }
     }
 }
 

@@ -43,3 +43,14 @@ def test_no_leader_behind_beside_far_or_for_a_standing_aoi() -> None:
     far = _track(80.0, 0.0, 1.0)  # 61 m ahead at t = 19
     assert coop_signal.leader_surprise(aoi, [behind, beside, far]) is None
     assert coop_signal.leader_surprise(_track(0.0, 0.0, 0.0), [_track(5.0, 0.0, 0.0)]) is None
+
+
+def test_surprise_outside_its_range_is_refused(tmp_path: Path) -> None:
+    import pytest
+
+    for bad in ("-1", "nan", "1e9"):
+        with pytest.raises(SystemExit) as e:
+            coop_signal.main(
+                [str(tmp_path / "p.csv"), "--scenes", str(tmp_path), "--surprise", bad]
+            )
+        assert e.value.code == 2

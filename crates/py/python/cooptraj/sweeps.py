@@ -11,6 +11,7 @@ from .eval_configs import EvalConfig, beta_sweep_configs, theta_sweep_configs
 from .eval_run import ConfigResult
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 __all__ = [
@@ -73,6 +74,14 @@ def _figure() -> Tuple[Any, "Figure", Any]:
     return plt, fig, axes
 
 
+def _style(ax: "Axes", xlabel: str, metric: str) -> None:
+    """Axis labels (the metric in metres), grid and legend of a sweep panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(f"{metric.replace('@', ' @ K=')} (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+
+
 def write_theta_sweep(out: Path, rows: Sequence[Dict[str, float]]) -> None:
     """``sweep_theta.csv`` and ``sweep_theta.png`` (theta_gt in percent on the x axis)."""
     write_text_atomic(out / "sweep_theta.csv", _csv(rows, ("theta_type", "theta_gt")))
@@ -87,10 +96,7 @@ def write_theta_sweep(out: Path, rows: Sequence[Dict[str, float]]) -> None:
                 markersize=3,
                 label=f"θ_type = {100 * t:.0f} %",
             )
-        ax.set_xlabel("θ_gt (%)")
-        ax.set_ylabel(f"{metric.replace('@', ' @ K=')} (m)")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best")
+        _style(ax, "θ_gt (%)", metric)
     fig.suptitle("Cooperative actors other than the AOI (β = 1, θ_AOI = ×)")
     save_figure_atomic(fig, out / "sweep_theta.png")
     plt.close(fig)
@@ -114,10 +120,7 @@ def write_beta_sweep(
                 label="θ_AOI = ×",
             )
         ax.plot(betas, [r[metric] for r in rows], marker="o", markersize=3, label="θ_AOI = ✓")
-        ax.set_xlabel("scale factor β")
-        ax.set_ylabel(f"{metric.replace('@', ' @ K=')} (m)")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best")
+        _style(ax, "scale factor β", metric)
     fig.suptitle("The AOI's path re-timed by β (θ_gt = 0)")
     save_figure_atomic(fig, out / "sweep_beta.png")
     plt.close(fig)
