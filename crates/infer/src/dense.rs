@@ -6,6 +6,7 @@ use faer::{Accum, MatMut, MatRef, Par};
 
 use crate::error::{Error, Result};
 use crate::export::Export;
+use crate::weights::Weights;
 
 /// GroupNorm epsilon (SPEC 4).
 pub const GN_EPS: f32 = 1e-5;
@@ -14,9 +15,9 @@ pub const GN_EPS: f32 = 1e-5;
 #[derive(Debug, Clone)]
 pub struct Linear {
     /// `[n_out, n_in]` row-major.
-    pub weight: Vec<f32>,
+    pub weight: Weights,
     /// `[n_out]`, if the layer has a bias.
-    pub bias: Option<Vec<f32>>,
+    pub bias: Option<Weights>,
     /// Input width.
     pub n_in: usize,
     /// Output width.
@@ -32,22 +33,17 @@ impl Linear {
         n_out: usize,
         bias: bool,
     ) -> Result<Self> {
-        let weight = export.tensor(&format!("{name}.weight"))?.into_owned();
+        let weight = export.weights(&format!("{name}.weight"))?;
         let bias = if bias {
-            Some(export.tensor(&format!("{name}.bias"))?.into_owned())
+            Some(export.weights(&format!("{name}.bias"))?)
         } else {
             None
         };
         Self::new(weight, bias, n_in, n_out)
     }
 
-    /// A layer from raw values; checks the lengths.
-    pub fn new(
-        weight: Vec<f32>,
-        bias: Option<Vec<f32>>,
-        n_in: usize,
-        n_out: usize,
-    ) -> Result<Self> {
+    /// A layer from its values (`[n_out, n_in]` and `[n_out]`); checks the lengths.
+    pub fn new(weight: Weights, bias: Option<Weights>, n_in: usize, n_out: usize) -> Result<Self> {
         if weight.len() != n_in * n_out || bias.as_ref().is_some_and(|b| b.len() != n_out) {
             return Err(Error::invalid(
                 "weight",
@@ -84,7 +80,7 @@ impl Linear {
         );
         if let Some(b) = &self.bias {
             for row in out.chunks_exact_mut(self.n_out) {
-                for (v, b) in row.iter_mut().zip(b) {
+                for (v, b) in row.iter_mut().zip(b.iter()) {
                     *v += b;
                 }
             }
@@ -96,17 +92,17 @@ impl Linear {
 #[derive(Debug, Clone)]
 pub struct GroupNorm {
     /// `[C]`.
-    pub weight: Vec<f32>,
+    pub weight: Weights,
     /// `[C]`.
-    pub bias: Vec<f32>,
+    pub bias: Weights,
 }
 
 impl GroupNorm {
     /// `name.weight`, `name.bias` of an export.
     pub fn from_export(export: &Export, name: &str) -> Result<Self> {
         Ok(GroupNorm {
-            weight: export.tensor(&format!("{name}.weight"))?.into_owned(),
-            bias: export.tensor(&format!("{name}.bias"))?.into_owned(),
+            weight: export.weights(&format!("{name}.weight"))?,
+            bias: export.weights(&format!("{name}.bias"))?,
         })
     }
 
@@ -118,7 +114,7 @@ impl GroupNorm {
             let mean = row.iter().map(|&v| v as f64).sum::<f64>() / c as f64;
             let var = row.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / c as f64;
             let inv = 1.0 / (var + GN_EPS as f64).sqrt();
-            for ((v, w), b) in row.iter_mut().zip(&self.weight).zip(&self.bias) {
+            for ((v, w), b) in row.iter_mut().zip(self.weight.iter()).zip(self.bias.iter()) {
                 *v = ((*v as f64 - mean) * inv * *w as f64 + *b as f64) as f32;
             }
         }

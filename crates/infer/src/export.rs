@@ -11,6 +11,7 @@
 use std::borrow::Cow;
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use memmap2::Mmap;
 use safetensors::{Dtype, SafeTensors};
@@ -18,6 +19,7 @@ use serde::Deserialize;
 
 use crate::architecture::{Architecture, TensorSpec};
 use crate::error::{Error, Result};
+use crate::weights::Weights;
 
 /// The export format versions this engine reads.
 pub const FORMAT_VERSIONS: [u64; 1] = [1];
@@ -40,7 +42,7 @@ pub struct Export {
     /// The network's architecture, from `model.json`.
     pub architecture: Architecture,
     weights_path: PathBuf,
-    map: Mmap,
+    map: Arc<Mmap>,
     /// The tensors in state-dict order, each with the byte range of its data in `map`.
     tensors: Vec<(TensorSpec, std::ops::Range<usize>)>,
 }
@@ -121,7 +123,7 @@ impl Export {
         Ok(Export {
             architecture: json.architecture,
             weights_path,
-            map,
+            map: Arc::new(map),
             tensors,
         })
     }
@@ -131,31 +133,33 @@ impl Export {
         self.tensors.iter().map(|(t, _)| t)
     }
 
-    /// The values of tensor `name`, row-major in its PyTorch shape: borrowed from the mapped file
-    /// when its data is 4-byte aligned on a little-endian machine (always, for files the
-    /// exporter writes), else decoded into a copy.
-    pub fn tensor(&self, name: &str) -> Result<Cow<'_, [f32]>> {
-        let (_, range) = self
-            .tensors
+    /// The byte range of tensor `name` in the mapped file.
+    fn range(&self, name: &str) -> Result<std::ops::Range<usize>> {
+        self.tensors
             .iter()
             .find(|(t, _)| t.name == name)
+            .map(|(_, r)| r.clone())
             .ok_or_else(|| Error::Tensor {
                 path: self.weights_path.clone(),
                 name: name.to_string(),
                 detail: "not in this architecture".into(),
-            })?;
-        let bytes = &self.map[range.clone()];
-        if cfg!(target_endian = "little") {
-            if let Ok(values) = bytemuck::try_cast_slice::<u8, f32>(bytes) {
-                return Ok(Cow::Borrowed(values));
-            }
-        }
-        Ok(Cow::Owned(
-            bytes
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect(),
-        ))
+            })
+    }
+
+    /// The values of tensor `name`, row-major in its PyTorch shape: borrowed from the mapped file
+    /// when its data is 4-byte aligned on a little-endian machine (always, for files the
+    /// exporter writes), else decoded into a copy.
+    pub fn tensor(&self, name: &str) -> Result<Cow<'_, [f32]>> {
+        Ok(match self.weights(name)? {
+            Weights::Mapped(_, range) => Cow::Borrowed(bytemuck::cast_slice(&self.map[range])),
+            Weights::Owned(v) => Cow::Owned(v),
+        })
+    }
+
+    /// Tensor `name` as a [`Weights`] handle that keeps the mapped file alive: what the network's
+    /// layers hold, so that loading copies no weight.
+    pub fn weights(&self, name: &str) -> Result<Weights> {
+        Ok(Weights::from_map(&self.map, self.range(name)?))
     }
 }
 

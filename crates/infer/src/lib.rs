@@ -27,7 +27,9 @@ pub mod dense;
 pub mod encoder;
 pub mod error;
 pub mod export;
+pub mod fusion;
 pub mod lane_conv;
 pub mod tcn;
+pub mod weights;
 
 pub use error::{Error, Result};

@@ -7,6 +7,7 @@ use faer::{Accum, MatMut, MatRef, Par};
 
 use crate::error::{Error, Result};
 use crate::export::Export;
+use crate::weights::Weights;
 
 /// Steps of an actor sequence (20 observed + 30 future).
 pub const STEPS: usize = 50;
@@ -20,9 +21,9 @@ struct Layer {
     c_out: usize,
     dilation: usize,
     /// `[c_out, c_in * 3]` row-major: PyTorch's `[c_out, c_in, 3]` flattened.
-    weight: Vec<f32>,
-    norm_weight: Vec<f32>,
-    norm_bias: Vec<f32>,
+    weight: Weights,
+    norm_weight: Weights,
+    norm_bias: Weights,
 }
 
 /// The TCN's weights.
@@ -49,13 +50,9 @@ impl Tcn {
                 c_in: widths[i],
                 c_out: widths[i + 1],
                 dilation: arch.tcn_dilations[i],
-                weight: export
-                    .tensor(&format!("tcn.convs.{i}.weight"))?
-                    .into_owned(),
-                norm_weight: export
-                    .tensor(&format!("tcn.norms.{i}.weight"))?
-                    .into_owned(),
-                norm_bias: export.tensor(&format!("tcn.norms.{i}.bias"))?.into_owned(),
+                weight: export.weights(&format!("tcn.convs.{i}.weight"))?,
+                norm_weight: export.weights(&format!("tcn.norms.{i}.weight"))?,
+                norm_bias: export.weights(&format!("tcn.norms.{i}.bias"))?,
             })
         };
         Ok(Tcn {
@@ -87,9 +84,9 @@ impl Tcn {
                 c_in,
                 c_out,
                 dilation: dilations[i],
-                weight: w,
-                norm_weight: nw,
-                norm_bias: nb,
+                weight: w.into(),
+                norm_weight: nw.into(),
+                norm_bias: nb.into(),
             })
         };
         Ok(Tcn {

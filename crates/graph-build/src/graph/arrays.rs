@@ -177,7 +177,7 @@ impl SceneGraph {
     /// missing or malformed array.
     pub fn from_arrays(arrays: impl IntoIterator<Item = Array>) -> Result<SceneGraph> {
         let mut r = Reader::new(arrays);
-        let g = SceneGraph {
+        let mut g = SceneGraph {
             name: r.string("scene_name")?,
             city: r.string("city")?,
             origin: r
@@ -188,49 +188,14 @@ impl SceneGraph {
                 let v = r.f32("rotation", &[Some(2), Some(2)])?;
                 [[v[0], v[1]], [v[2], v[3]]]
             },
-            actors: Actors {
-                ids: r.strings("actor_ids")?,
-                pos: r.xy("actor_pos")?,
-                seq: r.f32("actor_seq", &[None, Some(SEQ_CHANNELS), Some(TOTAL_STEPS)])?,
-                is_aoi: r.bool("actor_is_aoi", &[None])?,
-                kind: r.u8("actor_kind")?,
-                gt_future: pairs(r.f32("gt_future", &[None, Some(FUTURE_STEPS), Some(2)])?),
-                gt_valid: r.bool("gt_valid", &[None, Some(FUTURE_STEPS)])?,
-            },
-            lanes: Lanes {
-                ctr: r.xy("lane_ctr")?,
-                vec: r.xy("lane_vec")?,
-                turn: r.xy("lane_turn")?,
-                control: r.f32("lane_control", &[None])?,
-                intersect: r.f32("lane_intersect", &[None])?,
-                pre: r.levels("lane_pre")?,
-                suc: r.levels("lane_suc")?,
-                left: r.edges("lane_left", 0)?,
-                right: r.edges("lane_right", 0)?,
-            },
-            paths: Paths {
-                pos: r.xy("path_pos")?,
-                vec: r.xy("path_vec")?,
-                owner: r.i64("path_owner", &[None])?,
-                pre: r.levels("path_pre")?,
-                suc: r.levels("path_suc")?,
-            },
-            trajs: Trajs {
-                pos: r.xy("traj_pos")?,
-                t: r.f32("traj_t", &[None])?,
-                owner: r.i64("traj_owner", &[None])?,
-            },
-            fusion: {
-                let mut sets = Vec::with_capacity(Fusion::KINDS.len());
-                for (name, src, _) in Fusion::KINDS {
-                    sets.push(r.edges(&format!("edge_{name}"), Fusion::attr_dim(src))?);
-                }
-                Fusion::from_sets(sets.try_into().expect("one set per kind"))
-            },
+            actors: Actors::default(),
+            lanes: Lanes::default(),
+            paths: Paths::default(),
+            trajs: Trajs::default(),
+            fusion: Fusion::default(),
         };
-        if let Some(extra) = r.arrays.keys().next() {
-            return Err(r.error(extra, "is not an array of the graph format".into()));
-        }
+        (g.actors, g.lanes, g.paths, g.trajs, g.fusion) = r.parts()?;
+        r.finish()?;
         g.validate()?;
         Ok(g)
     }
@@ -269,6 +234,50 @@ impl Batch {
             self.fusion,
         );
         out
+    }
+}
+
+impl Batch {
+    /// The inverse of [`Batch::into_arrays`]: rebuilds a batch from its named arrays (for
+    /// example a batch dict from Python) and validates it ([`Batch::validate`]). Errors name the
+    /// missing or malformed array.
+    pub fn from_arrays(arrays: impl IntoIterator<Item = Array>) -> Result<Batch> {
+        let mut r = Reader::new(arrays);
+        let names = r.strings("scene_names")?;
+        let b = names.len();
+        let cities = r.strs("cities", &[Some(b)])?;
+        let origin = pairs(r.f32("origin", &[Some(b), Some(2)])?);
+        let rotation = r
+            .f32("rotation", &[Some(b), Some(2), Some(2)])?
+            .chunks_exact(4)
+            .map(|v| [[v[0], v[1]], [v[2], v[3]]])
+            .collect();
+        let mut ptr = |name: &str| r.i64(name, &[Some(b + 1)]);
+        let (actor_ptr, lane_ptr, path_ptr, traj_ptr) = (
+            ptr("actor_ptr")?,
+            ptr("lane_ptr")?,
+            ptr("path_ptr")?,
+            ptr("traj_ptr")?,
+        );
+        let (actors, lanes, paths, trajs, fusion) = r.parts()?;
+        r.finish()?;
+        let batch = Batch {
+            names,
+            cities,
+            origin,
+            rotation,
+            actors,
+            lanes,
+            paths,
+            trajs,
+            fusion,
+            actor_ptr,
+            lane_ptr,
+            path_ptr,
+            traj_ptr,
+        };
+        batch.validate()?;
+        Ok(batch)
     }
 }
 
@@ -378,6 +387,58 @@ impl Reader {
             attr,
             attr_dim,
         })
+    }
+
+    /// The node and edge arrays shared by a graph and a batch.
+    fn parts(&mut self) -> Result<(Actors, Lanes, Paths, Trajs, Fusion)> {
+        let actors = Actors {
+            ids: self.strings("actor_ids")?,
+            pos: self.xy("actor_pos")?,
+            seq: self.f32("actor_seq", &[None, Some(SEQ_CHANNELS), Some(TOTAL_STEPS)])?,
+            is_aoi: self.bool("actor_is_aoi", &[None])?,
+            kind: self.u8("actor_kind")?,
+            gt_future: pairs(self.f32("gt_future", &[None, Some(FUTURE_STEPS), Some(2)])?),
+            gt_valid: self.bool("gt_valid", &[None, Some(FUTURE_STEPS)])?,
+        };
+        let lanes = Lanes {
+            ctr: self.xy("lane_ctr")?,
+            vec: self.xy("lane_vec")?,
+            turn: self.xy("lane_turn")?,
+            control: self.f32("lane_control", &[None])?,
+            intersect: self.f32("lane_intersect", &[None])?,
+            pre: self.levels("lane_pre")?,
+            suc: self.levels("lane_suc")?,
+            left: self.edges("lane_left", 0)?,
+            right: self.edges("lane_right", 0)?,
+        };
+        let paths = Paths {
+            pos: self.xy("path_pos")?,
+            vec: self.xy("path_vec")?,
+            owner: self.i64("path_owner", &[None])?,
+            pre: self.levels("path_pre")?,
+            suc: self.levels("path_suc")?,
+        };
+        let trajs = Trajs {
+            pos: self.xy("traj_pos")?,
+            t: self.f32("traj_t", &[None])?,
+            owner: self.i64("traj_owner", &[None])?,
+        };
+        let fusion = {
+            let mut sets = Vec::with_capacity(Fusion::KINDS.len());
+            for (name, src, _) in Fusion::KINDS {
+                sets.push(self.edges(&format!("edge_{name}"), Fusion::attr_dim(src))?);
+            }
+            Fusion::from_sets(sets.try_into().expect("one set per kind"))
+        };
+        Ok((actors, lanes, paths, trajs, fusion))
+    }
+
+    /// Errors if an array is left that the format does not name.
+    fn finish(&self) -> Result<()> {
+        match self.arrays.keys().next() {
+            Some(extra) => Err(self.error(extra, "is not an array of the graph format".into())),
+            None => Ok(()),
+        }
     }
 
     /// `<prefix>0`, `<prefix>1`, ... while present.

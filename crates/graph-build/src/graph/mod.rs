@@ -6,7 +6,7 @@
 //!
 //! The graph types: [`edges`] (one edge set), [`fusion_kinds`] (node types and the fusion edge
 //! sets between them), [`scene_graph`] (node structs, [`SceneGraph`], [`Batch`]); [`collate`]
-//! concatenates graphs into a [`Batch`], [`validate`] checks either against
+//! concatenates graphs into a [`Batch`] and [`split`] cuts it back, [`validate`] checks either against
 //! `docs/graph-format.md`, and [`arrays`] names their arrays.
 
 pub mod actors;
@@ -22,6 +22,7 @@ pub mod left_right;
 pub mod paths;
 pub mod scene_graph;
 pub mod spatial;
+pub mod split;
 pub mod trajs;
 pub mod validate;
 
