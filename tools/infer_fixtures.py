@@ -1,39 +1,67 @@
 """Writes the PyTorch parity fixtures of ``crates/infer/tests`` (so that the Rust tests need no
-Python): a ``tiny`` network with random weights (seed 0; the GroupNorm weights and biases randomised
-too), the inputs it is given and what each
-module returns, as safetensors.
+Python): ``tiny`` networks with random weights (seed 0; the GroupNorm weights and biases
+randomised too), the inputs they are given and what each module returns, as safetensors.
 
-    python tools/infer_fixtures.py   # rewrites crates/infer/tests/fixtures/*.safetensors
+    python tools/infer_fixtures.py   # rewrites crates/infer/tests/fixtures/
 
 ``tcn_tiny.safetensors``: the TCN's weights under their state-dict names, ``input.actor_seq``
 [8, 3, 50] (the first 8 actors of the five fixture scenes in training mode, seed 0) and
 ``output.tcn`` [8, 32, 50].
 
-``tiny/``: the same network exported (``model.json`` + ``model.safetensors``), and
+``tiny/``: the network exported (``model.json`` + ``model.safetensors``), and
 ``lanes_tiny.safetensors``: for the fixture scene with the fewest lane nodes, the lane encoder's
 inputs ``input.lane_pos`` [N, 2] and ``input.lane_feat`` [N, 6], the 14 lane relations
 ``input.lane_<rel>`` (int64 [2, E]), and ``output.lane_enc`` and ``output.mapnet`` [N, 32].
+
+``tiny-baseline/``: the Baseline variant of the same size (seed 1).
+
+``model_tiny.safetensors``: whole scene graphs and the networks' outputs on them. Case ``c``'s
+graph arrays are ``in.<c>.<array>`` (names of ``docs/graph-format.md``; its string arrays
+``scene_name``, ``city`` and ``actor_ids`` are JSON in the file's metadata under the same keys),
+for ``mixed`` and ``nolanes`` each traced module's output ``out.<c>.<module>``, and for every case
+the final ``out.<c>.traj`` [A, M, H, 2] and ``out.<c>.probs`` [A, M]. The cases (metadata
+``cases``):
+
+- ``mixed``: the 855-lane scene in training mode (theta_gt 0.7, theta_type 0.5): path,
+  trajectory and non-cooperative actors;
+- ``allcoop``: the same scene with theta_gt 1: every actor with a full future cooperates;
+- ``nocoop``: the 738-lane scene in evaluation mode with theta_gt 0: no path or trajectory node,
+  empty L2P, P2A, T2L and T2A edge sets (a = bias);
+- ``nolanes``: the 738-lane scene with theta_gt 1 and its lanes removed: zero lane nodes, so
+  every lane edge set is empty;
+- ``baseline``: the ``mixed`` graph through ``tiny-baseline``;
+- ``batch``: ``mixed``, ``nocoop`` and ``nolanes`` collated into one batch (metadata
+  ``batch``), outputs only.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any, Dict, Mapping
 
 import cooptraj
+import numpy as np
 import torch
 from cooptraj.export import export_model
 from cooptraj.nn import CoopTrajNet, config_from_preset
-from cooptraj.nn.layers import relation_edges
+from cooptraj.nn.layers import relation_edges, set_impl
+from cooptraj.nn.probe import module_outputs, without_lanes
 from safetensors.torch import save_file
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "crates" / "infer" / "tests" / "fixtures"
 SCENES = REPO / "tests" / "fixtures" / "argoverse1"
+STRINGS = ("scene_name", "city", "actor_ids")
+#: The cases whose every module output is stored (the others store the final outputs only, to
+#: keep the fixture small).
+TRACED_CASES = ("mixed", "nolanes")
 
 
-def main() -> None:
-    torch.manual_seed(0)
-    model = CoopTrajNet(config_from_preset("tiny")).eval()
+def random_model(seed: int, baseline: bool = False) -> CoopTrajNet:
+    """A ``tiny`` network with random weights, GroupNorm affine parts randomised too."""
+    torch.manual_seed(seed)
+    model = CoopTrajNet(config_from_preset("tiny", baseline=baseline)).eval()
     with torch.no_grad():  # GroupNorm starts as the identity (1, 0): make its affine part count
         for name, p in model.named_parameters():
             if ".norm" in name:
@@ -42,9 +70,18 @@ def main() -> None:
                     if name.endswith("weight")
                     else 0.1 * torch.randn_like(p)
                 )
-    ds = cooptraj.ArgoverseDataset(
-        SCENES / "forecasting", SCENES / "map_files", mode="train", seed=0
+    set_impl(model, "plain")  # the PyG reference form
+    return model
+
+
+def dataset(**sampling: Any) -> cooptraj.ArgoverseDataset:
+    return cooptraj.ArgoverseDataset(
+        SCENES / "forecasting", SCENES / "map_files", seed=0, **sampling
     )
+
+
+def write_tcn_and_lanes(model: CoopTrajNet) -> None:
+    ds = dataset(mode="train")
     batch = cooptraj.to_torch(ds.batch(list(range(len(ds)))))
     seq = batch["actor_seq"][:8].contiguous()
     with torch.no_grad():
@@ -52,11 +89,8 @@ def main() -> None:
     tensors = {k: v.contiguous() for k, v in model.state_dict().items() if k.startswith("tcn.")}
     tensors["input.actor_seq"] = seq
     tensors["output.tcn"] = out.contiguous()
-    OUT.mkdir(parents=True, exist_ok=True)
     save_file(tensors, str(OUT / "tcn_tiny.safetensors"))
-    print(f"wrote {OUT / 'tcn_tiny.safetensors'}: {sorted(tensors)}")
 
-    export_model(model, OUT / "tiny")
     lanes = [ds[i]["lane_ctr"].shape[0] for i in range(len(ds))]
     one = cooptraj.to_torch(ds.batch([lanes.index(min(lanes))]))
     pos = one["lane_ctr"]
@@ -82,7 +116,79 @@ def main() -> None:
     }
     io.update({f"input.lane_{n}": e.contiguous() for n, e in zip(names, edges)})
     save_file({k: v.contiguous() for k, v in io.items()}, str(OUT / "lanes_tiny.safetensors"))
-    print(f"wrote {OUT / 'tiny'} and {OUT / 'lanes_tiny.safetensors'} ({pos.shape[0]} lane nodes)")
+
+
+def scene_index(lanes: int) -> int:
+    ds = dataset(mode="train")
+    return [ds[i]["lane_ctr"].shape[0] for i in range(len(ds))].index(lanes)
+
+
+def add_case(
+    tensors: Dict[str, torch.Tensor],
+    meta: Dict[str, str],
+    case: str,
+    sample: Mapping[str, Any],
+    model: CoopTrajNet,
+    trace: bool,
+) -> None:
+    for name, value in sample.items():
+        if name in STRINGS:
+            meta[f"in.{case}.{name}"] = json.dumps(
+                value if isinstance(value, str) else [str(v) for v in value]
+            )
+        else:
+            tensors[f"in.{case}.{name}"] = torch.from_numpy(np.ascontiguousarray(value))
+    pred, outputs = module_outputs(model, cooptraj.collate_torch([sample]))
+    for name, value in outputs.items():
+        if trace:
+            tensors[f"out.{case}.{name}"] = value
+    tensors[f"out.{case}.traj"] = pred.traj
+    tensors[f"out.{case}.probs"] = pred.probs
+
+
+def write_model_cases(model: CoopTrajNet, baseline: CoopTrajNet) -> None:
+    mid, small = scene_index(855), scene_index(738)
+    samples = {
+        "mixed": dataset(mode="train", theta_gt=0.7, theta_type=0.5)[mid],
+        "allcoop": dataset(mode="train", theta_gt=1.0, theta_type=0.5)[mid],
+        "nocoop": dataset(mode="eval", theta_gt=0.0)[small],
+        "nolanes": without_lanes(dataset(mode="train", theta_gt=1.0, theta_type=0.5)[small]),
+    }
+    tensors: Dict[str, torch.Tensor] = {}
+    meta: Dict[str, str] = {}
+    for case, sample in samples.items():
+        add_case(tensors, meta, case, sample, model, trace=case in TRACED_CASES)
+    add_case(tensors, meta, "baseline", samples["mixed"], baseline, trace=False)
+    for name in list(tensors):  # the baseline's inputs are mixed's
+        if name.startswith("in.baseline."):
+            del tensors[name]
+    for name in list(meta):
+        if name.startswith("in.baseline."):
+            del meta[name]
+    parts = ["mixed", "nocoop", "nolanes"]
+    with torch.no_grad():
+        pred = model(cooptraj.collate_torch([samples[c] for c in parts]))
+    tensors["out.batch.traj"] = pred.traj
+    tensors["out.batch.probs"] = pred.probs
+    meta["cases"] = ",".join(samples)
+    meta["batch"] = ",".join(parts)
+    save_file(
+        {k: v.contiguous() for k, v in tensors.items()},
+        str(OUT / "model_tiny.safetensors"),
+        metadata=meta,
+    )
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    model = random_model(0)
+    write_tcn_and_lanes(model)
+    export_model(model, OUT / "tiny")
+    baseline = random_model(1, baseline=True)
+    export_model(baseline, OUT / "tiny-baseline")
+    write_model_cases(model, baseline)
+    for f in sorted(OUT.rglob("*.safetensors")):
+        print(f"{f.relative_to(REPO)}: {f.stat().st_size} bytes")
 
 
 if __name__ == "__main__":

@@ -53,6 +53,10 @@ pub enum Error {
         /// What is wrong.
         detail: String,
     },
+    /// The input graph breaks the graph format (from the graph builder's checks; names the
+    /// scene and array).
+    #[error(transparent)]
+    Graph(#[from] graph_build::Error),
 }
 
 impl Error {

@@ -29,7 +29,11 @@ pub mod error;
 pub mod export;
 pub mod fusion;
 pub mod lane_conv;
+pub mod model;
+pub mod prediction;
 pub mod tcn;
 pub mod weights;
 
 pub use error::{Error, Result};
+pub use model::{Model, Workspace};
+pub use prediction::Prediction;
