@@ -1,5 +1,6 @@
 //! Python bindings of cooptraj (module `cooptraj._native`): conversion, GIL release and one error
-//! mapping; all logic lives in `graph-build` and, for the trainer's kernels (`kernels`), `infer`.
+//! mapping; all logic lives in `graph-build` and, for the trainer's kernels (`kernels`) and the
+//! inference engine (`engine`), `infer`.
 //!
 //! - Graph arrays move from Rust into NumPy without a copy (`PyArray::from_vec` takes the
 //!   vector); strings become Python `str` lists.
@@ -8,6 +9,7 @@
 //! - Errors map onto `cooptraj.errors` (defined in Python so that they can also subclass
 //!   `ValueError`, `FileNotFoundError` and `OSError`).
 
+mod engine;
 mod kernels;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -50,7 +52,7 @@ pub(crate) fn raise<T>(py: Python<'_>, class: &str, msg: String) -> PyResult<T> 
 }
 
 /// The exception class for a graph-build error.
-fn class_of(e: &Error) -> &'static str {
+pub(crate) fn class_of(e: &Error) -> &'static str {
     match e {
         Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
             "DataFileNotFoundError"
@@ -106,7 +108,7 @@ fn arrays_to_dict(py: Python<'_>, arrays: Vec<Array>) -> PyResult<Py<PyDict>> {
 
 /// Reads one array of a sample dict (NumPy arrays of the documented dtypes, `str`, or a sequence
 /// of `str`), copying it.
-fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
+pub(crate) fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
     fn take<'py, T: numpy::Element + Copy>(
         value: &Bound<'py, PyAny>,
     ) -> Option<(Vec<usize>, Vec<T>)> {
@@ -311,6 +313,7 @@ fn _panic_for_tests() -> PyResult<()> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Dataset>()?;
+    m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(collate, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;

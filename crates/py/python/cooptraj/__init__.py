@@ -3,7 +3,8 @@
 The Rust graph builder (``cooptraj._native``) as a PyTorch / PyG data loader:
 :class:`ArgoverseDataset`, :class:`SyntheticDataset`, :func:`collate`, :func:`collate_torch`,
 :func:`to_torch` and :func:`to_hetero_data`, and the exceptions of :mod:`cooptraj.errors`; the
-network in :mod:`cooptraj.nn` (PyTorch + PyG, imported on demand) with :func:`load_model`.
+network in :mod:`cooptraj.nn` (PyTorch + PyG, imported on demand) with :func:`load_model`; and
+:class:`Engine`, the Rust inference engine (no torch).
 Array names follow ``docs/graph-format.md``.
 """
 
@@ -11,6 +12,7 @@ import os
 from typing import TYPE_CHECKING, Union
 
 from . import data, errors
+from .engine import Engine, EnginePrediction
 from ._native import __version__
 from .data import *  # noqa: F403
 from .errors import *  # noqa: F403
@@ -18,7 +20,7 @@ from .errors import *  # noqa: F403
 if TYPE_CHECKING:  # pragma: no cover
     from .nn.model import CoopTrajNet
 
-__all__ = ["__version__", "load_model", *data.__all__, *errors.__all__]
+__all__ = ["__version__", "Engine", "EnginePrediction", "load_model", *data.__all__, *errors.__all__]
 
 
 def load_model(path: "Union[str, os.PathLike[str]]", map_location: str = "cpu") -> "CoopTrajNet":

@@ -1,0 +1,111 @@
+//! `cooptraj._native.Engine`: the Rust inference engine ([`infer::Model`]) on graph dicts, with
+//! the GIL released; no torch involved.
+
+use std::path::PathBuf;
+
+use graph_build::graph::arrays::Array;
+use graph_build::{Batch, SceneGraph};
+use infer::{Model, Prediction};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{array_from_py, class_of, guard, raise};
+
+fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
+    use infer::Error;
+    r.or_else(|e| {
+        let class = match &e {
+            Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+                "DataFileNotFoundError"
+            }
+            Error::Io { .. } => "DataIOError",
+            Error::Format { .. } | Error::Architecture { .. } | Error::Tensor { .. } => {
+                "WeightsError"
+            }
+            Error::InvalidArgument { .. } => "ArgumentError",
+            Error::Graph(g) => class_of(g),
+        };
+        raise(py, class, e.to_string())
+    })
+}
+
+/// The exported network at `path`, run by the Rust engine (see `cooptraj.Engine`).
+#[pyclass(frozen, module = "cooptraj._native")]
+pub(crate) struct Engine {
+    model: Model,
+}
+
+#[pymethods]
+impl Engine {
+    #[new]
+    #[pyo3(signature = (path, threads = 1))]
+    fn new(py: Python<'_>, path: PathBuf, threads: usize) -> PyResult<Self> {
+        guard(|| {
+            if threads == 0 {
+                return raise(py, "ArgumentError", "threads must be at least 1".into());
+            }
+            let model = to_py(py, py.detach(|| Model::load(&path)))?.with_threads(threads);
+            Ok(Engine { model })
+        })
+    }
+
+    /// Threads a batch's scenes are spread over.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.model.threads()
+    }
+
+    /// The architecture of `model.json`, as JSON text.
+    #[getter]
+    fn architecture_json(&self) -> String {
+        let a = &self.model.architecture;
+        serde_json::json!({
+            "d": a.d, "heads": a.heads, "head_dim": a.head_dim, "head_width": a.head_width,
+            "tcn_dilations": a.tcn_dilations, "lane_layers": a.lane_layers,
+            "path_layers": a.path_layers, "fusion_layers": a.fusion_layers,
+            "lane_dilations": a.lane_dilations, "path_dilations": a.path_dilations,
+            "modes": a.modes, "history_steps": a.history_steps, "future_steps": a.future_steps,
+            "modules": a.modules, "baseline": a.baseline,
+            "parameters": a.parameter_count(),
+        })
+        .to_string()
+    }
+
+    /// Predicts every actor of `arrays`, a graph dict or a batch dict (it has `scene_names`);
+    /// returns `traj` [A, M, H, 2] (local frame), `traj_city` [A, M, H, 2] (float64), `logits`
+    /// and `probs` [A, M], over all actors of the batch in order.
+    fn predict(&self, py: Python<'_>, arrays: &Bound<'_, PyAny>) -> PyResult<Py<PyDict>> {
+        guard(|| {
+            let dict = arrays.cast::<PyDict>().map_err(PyErr::from)?;
+            let arrays = dict
+                .iter()
+                .map(|(k, v)| array_from_py(k.extract::<String>()?, &v))
+                .collect::<PyResult<Vec<Array>>>()?;
+            let is_batch = arrays.iter().any(|a| a.name == "scene_names");
+            let preds = py.detach(|| -> infer::Result<Vec<Prediction>> {
+                if is_batch {
+                    self.model.predict_batch(&Batch::from_arrays(arrays)?)
+                } else {
+                    Ok(vec![self.model.predict(&SceneGraph::from_arrays(arrays)?)?])
+                }
+            });
+            let preds = to_py(py, preds)?;
+            let (m, h) = (
+                self.model.architecture.modes,
+                self.model.architecture.future_steps,
+            );
+            let a: usize = preds.iter().map(|p| p.actors).sum();
+            let out = PyDict::new(py);
+            let traj: Vec<f32> = preds.iter().flat_map(|p| p.traj.iter().copied()).collect();
+            let city: Vec<f64> = preds.iter().flat_map(|p| p.traj_city.iter().copied()).collect();
+            let logits: Vec<f32> = preds.iter().flat_map(|p| p.logits.iter().copied()).collect();
+            let probs: Vec<f32> = preds.iter().flat_map(|p| p.probs.iter().copied()).collect();
+            out.set_item("traj", PyArray1::from_vec(py, traj).reshape([a, m, h, 2])?)?;
+            out.set_item("traj_city", PyArray1::from_vec(py, city).reshape([a, m, h, 2])?)?;
+            out.set_item("logits", PyArray1::from_vec(py, logits).reshape([a, m])?)?;
+            out.set_item("probs", PyArray1::from_vec(py, probs).reshape([a, m])?)?;
+            Ok(out.unbind())
+        })
+    }
+}

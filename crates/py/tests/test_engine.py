@@ -1,0 +1,136 @@
+"""The Rust engine (`cooptraj.Engine`) against the PyTorch model, live: random-weight networks
+(tiny and small, several seeds, the Baseline too) on real and synthetic scenes in training mode,
+single graphs and mixed batches, a graph without lanes; every module's output is compared
+through the tiny fixtures in crates/infer/tests, the final outputs here. Plus the engine's
+errors, which name the file, tensor or array."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Dict, List
+
+import cooptraj
+import numpy as np
+import pytest
+import torch
+from conftest import MAPS, SCENES
+from cooptraj.errors import DataFileNotFoundError, GraphError, WeightsError
+from cooptraj.export import export_model
+from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn.layers import set_impl
+from cooptraj.nn.probe import without_lanes
+
+
+def random_model(preset: str, seed: int, baseline: bool = False) -> CoopTrajNet:
+    """Random weights, GroupNorm affine parts randomised too, in the PyG reference form."""
+    torch.manual_seed(seed)
+    model = CoopTrajNet(config_from_preset(preset, baseline=baseline)).eval()
+    with torch.no_grad():
+        for name, p in model.named_parameters():
+            if ".norm" in name:
+                weight = name.endswith("weight")
+                p.copy_(torch.rand_like(p) + 0.5 if weight else 0.1 * torch.randn_like(p))
+    set_impl(model, "plain")
+    return model
+
+
+def assert_close(got: np.ndarray, want: torch.Tensor, what: str) -> None:
+    """Every element within 1e-4 relative (values under 1 % of the largest: against 1 % of it)."""
+    want_np = want.numpy()
+    assert got.shape == want_np.shape, what
+    scale = float(np.abs(want_np).max()) if want_np.size else 0.0
+    tol = 1e-4 * np.maximum(np.abs(want_np), 1e-2 * scale)
+    bad = np.abs(got - want_np) > tol
+    assert not bad.any(), f"{what}: {bad.sum()} elements differ, e.g. {got[bad][:3]} vs {want_np[bad][:3]}"
+
+
+def torch_predict(model: CoopTrajNet, arrays: Dict[str, Any]) -> Any:
+    with torch.no_grad():
+        return model(cooptraj.to_torch(arrays))
+
+
+def samples(ds: cooptraj.ArgoverseDataset) -> List[Dict[str, Any]]:
+    return [ds[i] for i in range(len(ds))]
+
+
+@pytest.fixture(scope="module")
+def real() -> List[Dict[str, Any]]:
+    return samples(cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", seed=3))
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory: pytest.TempPathFactory) -> List[Dict[str, Any]]:
+    out = tmp_path_factory.mktemp("synth")
+    cooptraj._native.synth(str(out), 4, 7)
+    ds = cooptraj.ArgoverseDataset(out / "forecasting", out / "map_files", mode="train", seed=5)
+    return samples(ds)
+
+
+@pytest.mark.parametrize(
+    "preset,seed,baseline", [("tiny", 0, False), ("tiny", 1, True), ("small", 2, False)]
+)
+def test_engine_equals_pytorch(
+    tmp_path: Path,
+    real: List[Dict[str, Any]],
+    synthetic: List[Dict[str, Any]],
+    preset: str,
+    seed: int,
+    baseline: bool,
+) -> None:
+    model = random_model(preset, seed, baseline)
+    export_model(model, tmp_path / "m")
+    engine = cooptraj.Engine(tmp_path / "m")
+    assert engine.architecture["parameters"] == sum(p.numel() for p in model.parameters())
+    cases = real + synthetic + [without_lanes(real[0])]
+    for i, sample in enumerate(cases):
+        got, want = engine.predict(sample), torch_predict(model, sample)
+        assert_close(got.traj, want.traj, f"case {i} traj")
+        assert_close(got.probs, want.probs, f"case {i} probs")
+        assert np.isfinite(got.traj_city).all()
+    mixed = cooptraj.collate([real[1], synthetic[0], without_lanes(real[0]), real[4]])
+    want = torch_predict(model, mixed)
+    for threads in (1, 2):
+        got = cooptraj.Engine(tmp_path / "m", threads=threads).predict(mixed)
+        assert_close(got.traj, want.traj, f"batch traj, {threads} threads")
+        assert_close(got.probs, want.probs, f"batch probs, {threads} threads")
+
+
+def test_a_batch_gives_each_scene_its_own_prediction_bit_for_bit(
+    tmp_path: Path, real: List[Dict[str, Any]]
+) -> None:
+    export_model(random_model("tiny", 4), tmp_path / "m")
+    engine = cooptraj.Engine(tmp_path / "m", threads=2)
+    batch = engine.predict(cooptraj.collate(real))
+    alone = [engine.predict(s) for s in real]
+    np.testing.assert_array_equal(batch.traj, np.concatenate([p.traj for p in alone]))
+    np.testing.assert_array_equal(batch.probs, np.concatenate([p.probs for p in alone]))
+    # the city frame inverts the local one: local = R (city - origin)
+    s, p = real[0], alone[0]
+    local = (p.traj_city - s["origin"].astype(np.float64)) @ s["rotation"].astype(np.float64).T
+    np.testing.assert_allclose(local, p.traj, atol=1e-3)
+
+
+def test_engine_errors_name_the_file_tensor_or_array(
+    tmp_path: Path, real: List[Dict[str, Any]]
+) -> None:
+    with pytest.raises(DataFileNotFoundError, match="model.json"):
+        cooptraj.Engine(tmp_path / "nowhere")
+    export_model(random_model("tiny", 0), tmp_path / "m")
+    weights = tmp_path / "m" / "model.safetensors"
+    data = weights.read_bytes()
+    weights.write_bytes(data[: len(data) // 2])
+    with pytest.raises(WeightsError, match="truncated"):
+        cooptraj.Engine(tmp_path / "m")
+    export_model(random_model("tiny", 0), tmp_path / "m")
+    engine = cooptraj.Engine(tmp_path / "m")
+    bad = dict(real[0])
+    bad["edge_a2l"] = bad["edge_a2l"].copy()
+    bad["edge_a2l"][0, 0] = 10**9
+    with pytest.raises(GraphError, match="edge_a2l"):
+        engine.predict(bad)
+    bad = dict(real[0])
+    del bad["lane_ctr"]
+    with pytest.raises(GraphError, match="lane_ctr"):
+        engine.predict(bad)
+    with pytest.raises(cooptraj.ArgumentError, match="threads"):
+        cooptraj.Engine(tmp_path / "m", threads=0)
