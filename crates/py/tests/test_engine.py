@@ -41,7 +41,8 @@ def assert_close(got: np.ndarray, want: torch.Tensor, what: str) -> None:
     scale = float(np.abs(want_np).max()) if want_np.size else 0.0
     tol = 1e-4 * np.maximum(np.abs(want_np), 1e-2 * scale)
     bad = np.abs(got - want_np) > tol
-    assert not bad.any(), f"{what}: {bad.sum()} elements differ, e.g. {got[bad][:3]} vs {want_np[bad][:3]}"
+    example = f"{got[bad][:3]} vs {want_np[bad][:3]}"
+    assert not bad.any(), f"{what}: {bad.sum()} elements differ, e.g. {example}"
 
 
 def torch_predict(model: CoopTrajNet, arrays: Dict[str, Any]) -> Any:

@@ -12,15 +12,22 @@ import os
 from typing import TYPE_CHECKING, Union
 
 from . import data, errors
-from .engine import Engine, EnginePrediction
 from ._native import __version__
 from .data import *  # noqa: F403
+from .engine import Engine, EnginePrediction
 from .errors import *  # noqa: F403
 
 if TYPE_CHECKING:  # pragma: no cover
     from .nn.model import CoopTrajNet
 
-__all__ = ["__version__", "Engine", "EnginePrediction", "load_model", *data.__all__, *errors.__all__]
+__all__ = [
+    "__version__",
+    "Engine",
+    "EnginePrediction",
+    "load_model",
+    *data.__all__,
+    *errors.__all__,
+]
 
 
 def load_model(path: "Union[str, os.PathLike[str]]", map_location: str = "cpu") -> "CoopTrajNet":
