@@ -242,6 +242,20 @@ pub enum Error {
         dir: PathBuf,
     },
 
+    /// A cooperative message (a `--coop` file, `docs/coop-format.md`) is malformed, out of range
+    /// or names a track the scene does not keep.
+    #[error("{source_name}: message {index} (track {track}): {detail}")]
+    CoopMessage {
+        /// The file (or stream) the messages came from.
+        source_name: String,
+        /// Position of the message in the file's `messages` list (0-based).
+        index: usize,
+        /// The message's track id.
+        track: String,
+        /// What is wrong.
+        detail: String,
+    },
+
     /// A parameter given by the caller is out of its domain.
     #[error("invalid argument {name}: {detail}")]
     InvalidArgument {

@@ -736,3 +736,86 @@ fn split_inverts_collate_and_batch_arrays_round_trip() {
     let err = Batch::from_arrays(arrays).unwrap_err().to_string();
     assert!(err.contains("lane_ptr"), "{err}");
 }
+
+// ------------------------------------------------------------------ given cooperative messages
+
+/// Messages that transmit each given actor's true future (city frame): as a path (30 points) or
+/// as a trajectory at t = 0.1, ..., 3.0 s.
+fn future_messages(scene: &graph_build::Scene, g: &SceneGraph, path: bool) -> String {
+    use graph_build::scene::NOW_STEP;
+    let mut messages = Vec::new();
+    for (a, id) in g.actors.ids.iter().enumerate() {
+        if g.actors.kind[a] == 0 {
+            continue;
+        }
+        let track = scene.track_ids.iter().position(|t| t.0 == *id).unwrap();
+        let points: Vec<String> = (1..=30)
+            .map(|k| {
+                let p = scene.position(track, NOW_STEP + k).unwrap();
+                if path {
+                    format!("[{:?}, {:?}]", p[0], p[1])
+                } else {
+                    format!("[{:?}, {:?}, {:?}]", k as f64 * 0.1, p[0], p[1])
+                }
+            })
+            .collect();
+        let kind = if path { "path" } else { "trajectory" };
+        messages.push(format!(
+            r#"{{"track_id": "{id}", "kind": "{kind}", "points": [{}]}}"#,
+            points.join(", ")
+        ));
+    }
+    format!(
+        r#"{{"format": "cooptraj-coop", "version": 1, "messages": [{}]}}"#,
+        messages.join(",\n")
+    )
+}
+
+#[test]
+fn given_messages_of_the_true_future_equal_the_simulation_at_beta_1() {
+    use graph_build::coop::messages::CoopMessages;
+    use graph_build::graph::build::build_scene_graph_given;
+    let ds = fixture_dataset();
+    for theta_type in [0.0, 1.0] {
+        let sampling = Sampling {
+            config: CoopConfig {
+                mode: Mode::Eval,
+                theta_gt: Some(1.0),
+                theta_type: Some(theta_type),
+                theta_aoi: false,
+                beta: Some(1.0),
+            },
+            seed: 0,
+            epoch: 0,
+        };
+        for (i, path) in ds.scenes.iter().enumerate() {
+            let simulated = ds.get(i, &sampling).unwrap();
+            assert!(simulated.actors.kind.iter().any(|&k| k > 0));
+            let scene = read_scene(path).unwrap();
+            let map = ds.maps.get(&scene.city).unwrap();
+            let text = future_messages(&scene, &simulated, theta_type == 0.0);
+            let messages = CoopMessages::parse(&text, "test.json").unwrap();
+            let given = build_scene_graph_given(&scene, &map, &messages).unwrap();
+            assert_eq!(given, simulated, "scene {i}, theta_type {theta_type}");
+        }
+    }
+}
+
+#[test]
+fn a_message_for_an_unknown_or_dropped_track_is_named() {
+    use graph_build::coop::messages::CoopMessages;
+    use graph_build::graph::build::build_scene_graph_given;
+    let ds = fixture_dataset();
+    let scene = read_scene(&ds.scenes[0]).unwrap();
+    let map = ds.maps.get(&scene.city).unwrap();
+    let text = r#"{"format": "cooptraj-coop", "version": 1, "messages": [
+        {"track_id": "no-such-track", "kind": "path", "points": [[0, 0]]}]}"#;
+    let messages = CoopMessages::parse(text, "c.json").unwrap();
+    let err = build_scene_graph_given(&scene, &map, &messages)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("c.json: message 0 (track no-such-track)") && err.contains("no track"),
+        "{err}"
+    );
+}

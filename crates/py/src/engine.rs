@@ -87,7 +87,9 @@ impl Engine {
                 if is_batch {
                     self.model.predict_batch(&Batch::from_arrays(arrays)?)
                 } else {
-                    Ok(vec![self.model.predict(&SceneGraph::from_arrays(arrays)?)?])
+                    Ok(vec![self
+                        .model
+                        .predict(&SceneGraph::from_arrays(arrays)?)?])
                 }
             });
             let preds = to_py(py, preds)?;
@@ -98,11 +100,20 @@ impl Engine {
             let a: usize = preds.iter().map(|p| p.actors).sum();
             let out = PyDict::new(py);
             let traj: Vec<f32> = preds.iter().flat_map(|p| p.traj.iter().copied()).collect();
-            let city: Vec<f64> = preds.iter().flat_map(|p| p.traj_city.iter().copied()).collect();
-            let logits: Vec<f32> = preds.iter().flat_map(|p| p.logits.iter().copied()).collect();
+            let city: Vec<f64> = preds
+                .iter()
+                .flat_map(|p| p.traj_city.iter().copied())
+                .collect();
+            let logits: Vec<f32> = preds
+                .iter()
+                .flat_map(|p| p.logits.iter().copied())
+                .collect();
             let probs: Vec<f32> = preds.iter().flat_map(|p| p.probs.iter().copied()).collect();
             out.set_item("traj", PyArray1::from_vec(py, traj).reshape([a, m, h, 2])?)?;
-            out.set_item("traj_city", PyArray1::from_vec(py, city).reshape([a, m, h, 2])?)?;
+            out.set_item(
+                "traj_city",
+                PyArray1::from_vec(py, city).reshape([a, m, h, 2])?,
+            )?;
             out.set_item("logits", PyArray1::from_vec(py, logits).reshape([a, m])?)?;
             out.set_item("probs", PyArray1::from_vec(py, probs).reshape([a, m])?)?;
             Ok(out.unbind())

@@ -3,13 +3,14 @@
 
 use rand::Rng;
 
-use super::actors::{actor_arrays, cooperative_futures, futures};
+use super::actors::{actor_arrays, cooperative_futures, futures, Futures};
 use super::edges::Edges;
 use super::fusion::fusion_edges;
 use super::lanes::{build_lane_graph, LaneGraph};
 use super::paths::build_paths;
 use super::scene_graph::{Actors, Lanes, Paths, SceneGraph, Trajs};
 use super::trajs::build_trajs;
+use crate::coop::messages::{trajectory_steps, CoopMessage, CoopMessages};
 use crate::coop::sample::{draw, CoopConfig, CoopKind};
 use crate::error::{Error, Result};
 use crate::frame::{normalize, Normalized};
@@ -29,6 +30,30 @@ pub fn build_scene_graph(
     config: &CoopConfig,
     rng: &mut impl Rng,
 ) -> Result<SceneGraph> {
+    check_city(scene, map)?;
+    let norm = normalize(scene)?;
+    let parts = cooperative_parts(scene, &norm, config, rng)?;
+    assemble(scene, map, &norm, parts)
+}
+
+/// Builds the graph of `scene` on `map` with the cooperative information of `messages` (what the
+/// vehicles transmitted) instead of drawing it: each message's track becomes a path or a
+/// trajectory actor. The scene's future, where it has one, is only the ground truth.
+///
+/// Errors: those of [`build_scene_graph`], and [`Error::CoopMessage`] for a message whose track
+/// the scene does not keep (unknown, or not observed at step 19 within 100 m of the AOI).
+pub fn build_scene_graph_given(
+    scene: &Scene,
+    map: &LaneMap,
+    messages: &CoopMessages,
+) -> Result<SceneGraph> {
+    check_city(scene, map)?;
+    let norm = normalize(scene)?;
+    let parts = given_parts(scene, &norm, messages)?;
+    assemble(scene, map, &norm, parts)
+}
+
+fn check_city(scene: &Scene, map: &LaneMap) -> Result<()> {
     if scene.city != map.city {
         return Err(Error::CityMismatch {
             scene: scene.name.clone(),
@@ -36,9 +61,17 @@ pub fn build_scene_graph(
             map_city: map.city.0.clone(),
         });
     }
-    let norm = normalize(scene)?;
+    Ok(())
+}
+
+/// The lane graph and fusion edges around the actor parts; validated.
+fn assemble(
+    scene: &Scene,
+    map: &LaneMap,
+    norm: &Normalized,
+    (actors, paths, trajs): (Actors, Paths, Trajs),
+) -> Result<SceneGraph> {
     let lane_graph = build_lane_graph(map, &norm.frame, &map.crop(&norm.frame));
-    let (actors, paths, trajs) = cooperative_parts(scene, &norm, config, rng)?;
     let lanes = lane_arrays(lane_graph);
     let fusion = fusion_edges(&actors, &lanes, &paths, &trajs);
     let graph = SceneGraph {
@@ -70,16 +103,73 @@ pub fn cooperative_parts(
         .collect();
     let coop = draw(&candidates, config, rng)?;
     let q = cooperative_futures(&futures, &coop.kinds, &coop.beta);
+    Ok(actor_parts(scene, norm, &futures, &coop.kinds, &q))
+}
+
+/// The actor, path and trajectory arrays of a normalised scene with given messages: a path
+/// message's points (local frame) are the path after the actor's step-19 position, a trajectory
+/// message is resampled at the H steps ([`trajectory_steps`]).
+pub fn given_parts(
+    scene: &Scene,
+    norm: &Normalized,
+    messages: &CoopMessages,
+) -> Result<(Actors, Paths, Trajs)> {
+    let futures = futures(scene, norm);
+    let n = norm.actors.len();
+    let mut kinds = vec![CoopKind::None; n];
+    let mut q: Vec<Option<Vec<[f64; 2]>>> = vec![None; n];
+    for (track, message) in &messages.by_track {
+        let a = (0..n)
+            .find(|&a| scene.track_ids[norm.actors.track[a] as usize].0 == *track)
+            .ok_or_else(|| {
+                let known = scene.track_ids.iter().any(|t| t.0 == *track);
+                messages.error(
+                    track,
+                    if known {
+                        "this track is not a kept actor of the scene (not observed at step 19, \
+                         or beyond 100 m of the AOI)"
+                            .into()
+                    } else {
+                        format!("no track {track:?} in scene {}", scene.name)
+                    },
+                )
+            })?;
+        let local = |p: [f64; 2]| norm.frame.to_local_f64(p);
+        let p0 = futures.of(a)[0];
+        let (kind, points) = match message {
+            CoopMessage::Path(points) => {
+                (CoopKind::Path, points.iter().map(|&p| local(p)).collect())
+            }
+            CoopMessage::Trajectory(points) => {
+                let local_points: Vec<(f64, [f64; 2])> =
+                    points.iter().map(|&(t, p)| (t, local(p))).collect();
+                (CoopKind::Trajectory, trajectory_steps(p0, &local_points))
+            }
+        };
+        kinds[a] = kind;
+        q[a] = Some(points);
+    }
+    Ok(actor_parts(scene, norm, &futures, &kinds, &q))
+}
+
+/// The actor, path and trajectory arrays from what each actor transmits (`kinds`) and its points
+/// (`q`: the path after step 19, or the H trajectory steps), local frame.
+fn actor_parts(
+    scene: &Scene,
+    norm: &Normalized,
+    futures: &Futures,
+    kinds: &[CoopKind],
+    q: &[Option<Vec<[f64; 2]>>],
+) -> (Actors, Paths, Trajs) {
     let owners = |kind: CoopKind| {
-        let (kinds, q) = (&coop.kinds, &q);
         (0..kinds.len())
             .filter(move |&a| kinds[a] == kind)
             .map(move |a| (a, q[a].as_deref().expect("transmitters have q")))
     };
     let paths = build_paths(owners(CoopKind::Path).map(|(a, q)| (a, futures.of(a)[0], q)));
     let trajs = build_trajs(owners(CoopKind::Trajectory));
-    let actors = actor_arrays(scene, norm, &futures, &coop.kinds, &q);
-    Ok((actors, paths, trajs))
+    let actors = actor_arrays(scene, norm, futures, kinds, q);
+    (actors, paths, trajs)
 }
 
 /// The lane graph as edge arrays.
