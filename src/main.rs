@@ -1,5 +1,7 @@
 //! `cooptraj`: the command-line tool. Each subcommand parses its arguments, calls the libraries
-//! and prints or writes the result; no logic lives here.
+//! and prints or writes the result; no logic lives here (`predict` in [`predict`]).
+
+mod predict;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -83,6 +85,49 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Predict every actor of a scene (or of every scene in a folder) with the Rust engine; print
+    /// the AOI's minADE / minFDE at K=1 and K=6 with and without the cooperative information,
+    /// write <scene>.json and <scene>.npz predictions, and optionally a plot.
+    Predict {
+        /// A scene CSV file, or a folder of them.
+        input: PathBuf,
+        /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
+        #[arg(long)]
+        maps: PathBuf,
+        /// Export folder (model.json + model.safetensors); default: the bundled small network
+        /// trained on the synthetic data set (models/small-synth-v2).
+        #[arg(long)]
+        weights: Option<PathBuf>,
+        /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
+        #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
+        coop: Option<PathBuf>,
+        /// Simulated: share of candidate actors (not the AOI) that transmit, in [0, 1]
+        /// (default 0).
+        #[arg(long)]
+        theta_gt: Option<f64>,
+        /// Simulated: share of transmitters that send a trajectory rather than a path, in [0, 1]
+        /// (default 0).
+        #[arg(long)]
+        theta_type: Option<f64>,
+        /// Simulated: the AOI transmits its path.
+        #[arg(long)]
+        theta_aoi: bool,
+        /// Simulated: re-timing factor of every cooperative actor, in [0, 4] (default 1).
+        #[arg(long)]
+        beta: Option<f64>,
+        /// Seed of the simulated draws.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output folder for <scene>.json and <scene>.npz.
+        #[arg(long, default_value = "predictions")]
+        out: PathBuf,
+        /// Plot: FILE.png or FILE.svg for one scene; a folder (one <scene>.png each) for several.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Generate a synthetic data set in Argoverse 1 format (CSVs + a vector map).
     Synth {
         /// Output folder; receives forecasting/*.csv and map_files/.
@@ -97,11 +142,75 @@ enum Command {
     },
 }
 
+/// The errors of the tool: those of the libraries, and usage errors clap cannot see.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    #[error(transparent)]
+    Build(#[from] graph_build::Error),
+    #[error(transparent)]
+    Infer(#[from] infer::Error),
+    #[error("--weights {}: {source}", path.display())]
+    Weights { path: PathBuf, source: infer::Error },
+    #[error(transparent)]
+    Plot(#[from] scene_plot::Error),
+    #[error("{0}")]
+    Usage(String),
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Summary { scenes, maps } => summary(&scenes, &maps),
-        Command::Synth { out, scenes, seed } => run_synth(&out, scenes, seed),
+    let result: Result<(), CliError> = match cli.command {
+        Command::Summary { scenes, maps } => summary(&scenes, &maps).map_err(Into::into),
+        Command::Synth { out, scenes, seed } => run_synth(&out, scenes, seed).map_err(Into::into),
+        Command::Predict {
+            input,
+            maps,
+            weights,
+            coop,
+            theta_gt,
+            theta_type,
+            theta_aoi,
+            beta,
+            seed,
+            out,
+            plot,
+            threads,
+        } => (|| {
+            let coop = match coop {
+                Some(file) => predict::CoopSource::Given(
+                    graph_build::coop::messages::CoopMessages::read(&file)?,
+                ),
+                None => {
+                    let config = CoopConfig {
+                        mode: Mode::Eval,
+                        theta_gt,
+                        theta_type,
+                        theta_aoi,
+                        beta,
+                    };
+                    config.validate()?;
+                    predict::CoopSource::Simulated(Sampling {
+                        config,
+                        seed,
+                        epoch: 0,
+                    })
+                }
+            };
+            let files = scene_files(std::slice::from_ref(&input))?;
+            predict::run(&predict::PredictArgs {
+                files,
+                maps,
+                weights: weights.unwrap_or_else(|| PathBuf::from(predict::DEFAULT_WEIGHTS)),
+                coop,
+                out,
+                plot,
+                threads: threads.unwrap_or_else(default_threads).max(1),
+            })
+        })(),
         Command::Graph {
             input,
             maps,
@@ -130,14 +239,13 @@ fn main() -> ExitCode {
                 seed,
                 epoch,
             };
-            let threads = threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            run_graph(&input, &maps, out.as_deref(), &sampling, time, threads)
+            let threads = threads.unwrap_or_else(default_threads);
+            run_graph(&input, &maps, out.as_deref(), &sampling, time, threads).map_err(Into::into)
         }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(graph_build::Error::Io { source, .. })
+        Err(CliError::Build(graph_build::Error::Io { source, .. }))
             if source.kind() == std::io::ErrorKind::BrokenPipe =>
         {
             ExitCode::SUCCESS // the reader (e.g. `head`) closed the pipe

@@ -3,76 +3,14 @@
 //! dtype and shape), and across thread counts; folder mode, `--time` and the error paths.
 
 use std::collections::BTreeMap;
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use graph_build::coop::sample::{CoopConfig, Mode};
 use graph_build::dataset::build_file;
-use graph_build::graph::arrays::Data;
 use graph_build::{MapDir, Sampling};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fixture_dirs() -> (PathBuf, PathBuf) {
-    let f = root().join("tests/fixtures/argoverse1");
-    (f.join("forecasting"), f.join("map_files"))
-}
-
-fn cooptraj(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cooptraj"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// One parsed .npy: descr, shape, raw little-endian data.
-struct Npy {
-    descr: String,
-    shape: Vec<usize>,
-    data: Vec<u8>,
-}
-
-/// A minimal .npy 1.0 parser written from the format description (not the writer's code).
-fn parse_npy(bytes: &[u8]) -> Npy {
-    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
-    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    assert_eq!((10 + len) % 64, 0, "header padded to 64 bytes");
-    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
-    let field = |key: &str| {
-        let start = header.find(key).unwrap() + key.len();
-        &header[start..]
-    };
-    let descr = field("'descr': '").split('\'').next().unwrap().to_string();
-    assert!(field("'fortran_order': ").starts_with("False"));
-    let shape_text = field("'shape': (").split(')').next().unwrap();
-    let shape = shape_text
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
-        .collect();
-    Npy {
-        descr,
-        shape,
-        data: bytes[10 + len..].to_vec(),
-    }
-}
-
-fn read_npz(path: &Path) -> BTreeMap<String, Npy> {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
-    let mut out = BTreeMap::new();
-    for i in 0..zip.len() {
-        let mut f = zip.by_index(i).unwrap();
-        let name = f.name().unwrap().strip_suffix(".npy").unwrap().to_string();
-        let mut bytes = Vec::new();
-        f.read_to_end(&mut bytes).unwrap();
-        out.insert(name, parse_npy(&bytes));
-    }
-    out
-}
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{cooptraj, fixture_dirs, npy_bytes, read_npz, root};
 
 /// The documented (dtype, shape) of every array: `docs/graph-format.md` table rows.
 fn documented() -> BTreeMap<String, (String, Vec<String>)> {
@@ -158,22 +96,7 @@ fn npz_matches_the_library_graph_and_the_docs() {
     for a in &arrays {
         let npy = &npz[&a.name];
         assert_eq!(npy.shape, a.shape, "{}", a.name);
-        let le: Vec<u8> = match &a.data {
-            Data::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Data::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Data::U8(v) => v.clone(),
-            Data::Bool(v) => v.iter().map(|&b| b as u8).collect(),
-            Data::Str(v) => {
-                let width: usize = npy.descr[2..].parse().unwrap();
-                v.iter()
-                    .flat_map(|s| {
-                        let mut c: Vec<u32> = s.chars().map(|c| c as u32).collect();
-                        c.resize(width, 0);
-                        c.into_iter().flat_map(u32::to_le_bytes)
-                    })
-                    .collect()
-            }
-        };
+        let le = npy_bytes(&a.data, &npy.descr);
         assert!(npy.data == le, "{}: data", a.name);
         let (dtype, dims) = docs
             .get(&doc_name(&a.name))

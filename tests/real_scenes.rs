@@ -117,8 +117,8 @@ fn all_shared_scenes_load_and_match() {
         assert_eq!(c[0], s["tracks"].parse::<usize>().unwrap(), "scene {name}");
         let same = [c[2], c[3]]
             == [
-                s["crop100_lanes"].parse().unwrap(),
-                s["crop100_nodes"].parse().unwrap(),
+                s["crop100_lanes"].parse::<usize>().unwrap(),
+                s["crop100_nodes"].parse::<usize>().unwrap(),
             ];
         if !same {
             assert!(

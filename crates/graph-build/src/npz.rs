@@ -15,6 +15,7 @@ use crate::graph::arrays::{Array, Data};
 pub fn npy_bytes(array: &Array) -> Vec<u8> {
     let descr = match &array.data {
         Data::F32(_) => "<f4".to_string(),
+        Data::F64(_) => "<f8".to_string(),
         Data::I64(_) => "<i8".to_string(),
         Data::U8(_) => "|u1".to_string(),
         Data::Bool(_) => "|b1".to_string(),
@@ -54,6 +55,9 @@ pub fn npy_bytes(array: &Array) -> Vec<u8> {
         Data::F32(v) => v
             .iter()
             .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+        Data::F64(v) => v
+            .iter()
+            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
         Data::I64(v) => v
             .iter()
             .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
@@ -75,6 +79,7 @@ pub fn npy_bytes(array: &Array) -> Vec<u8> {
 fn data_len(data: &Data) -> usize {
     match data {
         Data::F32(v) => 4 * v.len(),
+        Data::F64(v) => 8 * v.len(),
         Data::I64(v) => 8 * v.len(),
         Data::U8(v) => v.len(),
         Data::Bool(v) => v.len(),

@@ -29,6 +29,7 @@ pub mod error;
 pub mod export;
 pub mod fusion;
 pub mod lane_conv;
+pub mod metrics;
 pub mod model;
 pub mod prediction;
 pub mod tcn;

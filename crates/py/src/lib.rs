@@ -93,6 +93,7 @@ fn arrays_to_dict(py: Python<'_>, arrays: Vec<Array>) -> PyResult<Py<PyDict>> {
         let shape = a.shape;
         let value: Bound<'_, PyAny> = match a.data {
             Data::F32(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
+            Data::F64(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
             Data::I64(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
             Data::U8(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),
             Data::Bool(v) => PyArray1::from_vec(py, v).reshape(shape)?.into_any(),

@@ -16,6 +16,8 @@ use crate::scene::{FUTURE_STEPS, TOTAL_STEPS};
 pub enum Data {
     /// float32.
     F32(Vec<f32>),
+    /// float64 (predictions in the city frame; no graph array has it).
+    F64(Vec<f64>),
     /// int64.
     I64(Vec<i64>),
     /// uint8.
@@ -31,6 +33,7 @@ impl Data {
     pub fn len(&self) -> usize {
         match self {
             Data::F32(v) => v.len(),
+            Data::F64(v) => v.len(),
             Data::I64(v) => v.len(),
             Data::U8(v) => v.len(),
             Data::Bool(v) => v.len(),
@@ -47,6 +50,7 @@ impl Data {
     pub fn dtype(&self) -> &'static str {
         match self {
             Data::F32(_) => "float32",
+            Data::F64(_) => "float64",
             Data::I64(_) => "int64",
             Data::U8(_) => "uint8",
             Data::Bool(_) => "bool",
