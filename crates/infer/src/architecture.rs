@@ -3,7 +3,7 @@
 //! independently of the exporter, so that a weights file is checked against the architecture
 //! rather than against its own listing.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
@@ -14,7 +14,7 @@ pub const MODULE_ORDER: [&str; 9] = [
 
 /// The fields of `model.json`'s `architecture` that define the network (the trainer's
 /// `ModelConfig`); the derived facts beside them are not read.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 pub struct Architecture {
     /// Node feature width (paper 256).
     pub d: usize,
@@ -250,6 +250,33 @@ impl Architecture {
         out
     }
 
+    /// The paper's configuration (SPEC 4): d 256, 8 x 32 heads, head width 4096, every module
+    /// (17,850,606 parameters), or its Baseline (no L2P, P2P, P2A, T2L, T2A; 12,970,734).
+    pub fn paper(baseline: bool) -> Architecture {
+        let modules: &[&str] = if baseline {
+            &["a2l", "l2l", "l2a", "a2a"]
+        } else {
+            &MODULE_ORDER
+        };
+        Architecture {
+            d: 256,
+            heads: 8,
+            head_dim: 32,
+            head_width: 4096,
+            tcn_dilations: vec![1, 3, 9],
+            lane_layers: 4,
+            path_layers: 4,
+            fusion_layers: 2,
+            lane_dilations: 6,
+            path_dilations: 4,
+            modes: 6,
+            history_steps: 20,
+            future_steps: 30,
+            modules: modules.iter().map(|s| s.to_string()).collect(),
+            baseline,
+        }
+    }
+
     /// The number of parameters: the sum of the expected tensors' sizes.
     pub fn parameter_count(&self) -> usize {
         self.expected_tensors()
@@ -285,42 +312,16 @@ fn dilated(levels: usize) -> Vec<String> {
 mod tests {
     use super::*;
 
-    /// The paper's configuration (SPEC 4): d 256, 8 x 32 heads, head width 4096.
-    pub(crate) fn paper(baseline: bool) -> Architecture {
-        let modules: &[&str] = if baseline {
-            &["a2l", "l2l", "l2a", "a2a"]
-        } else {
-            &MODULE_ORDER
-        };
-        Architecture {
-            d: 256,
-            heads: 8,
-            head_dim: 32,
-            head_width: 4096,
-            tcn_dilations: vec![1, 3, 9],
-            lane_layers: 4,
-            path_layers: 4,
-            fusion_layers: 2,
-            lane_dilations: 6,
-            path_dilations: 4,
-            modes: 6,
-            history_steps: 20,
-            future_steps: 30,
-            modules: modules.iter().map(|s| s.to_string()).collect(),
-            baseline,
-        }
-    }
-
     #[test]
     fn paper_parameter_counts_are_those_of_the_issue() {
         // 17,850,606 and 12,970,734: the counts issue 9 states for SPEC section 4.
-        assert_eq!(paper(false).parameter_count(), 17_850_606);
-        assert_eq!(paper(true).parameter_count(), 12_970_734);
+        assert_eq!(Architecture::paper(false).parameter_count(), 17_850_606);
+        assert_eq!(Architecture::paper(true).parameter_count(), 12_970_734);
     }
 
     #[test]
     fn names_are_unique() {
-        let t = paper(false).expected_tensors();
+        let t = Architecture::paper(false).expected_tensors();
         let names: std::collections::HashSet<_> = t.iter().map(|t| &t.name).collect();
         assert_eq!(names.len(), t.len());
     }
@@ -328,7 +329,7 @@ mod tests {
     #[test]
     fn bad_architectures_name_the_field() {
         let err = |f: fn(&mut Architecture)| {
-            let mut a = paper(false);
+            let mut a = Architecture::paper(false);
             f(&mut a);
             a.check().unwrap_err().to_string()
         };
@@ -338,7 +339,7 @@ mod tests {
         assert!(err(|a| a.modules = vec!["x2y".into()]).contains("unknown"));
         assert!(err(|a| a.d = 0).contains("d"));
         assert!(err(|a| a.tcn_dilations = vec![1, 3]).contains("tcn_dilations"));
-        paper(false).check().unwrap();
-        paper(true).check().unwrap();
+        Architecture::paper(false).check().unwrap();
+        Architecture::paper(true).check().unwrap();
     }
 }

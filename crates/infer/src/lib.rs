@@ -32,8 +32,10 @@ pub mod lane_conv;
 pub mod metrics;
 pub mod model;
 pub mod prediction;
+pub mod profile;
 pub mod tcn;
 pub mod weights;
+pub mod write_export;
 
 pub use error::{Error, Result};
 pub use model::{Model, Workspace};

@@ -7,6 +7,9 @@ use infer::export::Export;
 use safetensors::tensor::TensorView;
 use safetensors::{Dtype, SafeTensors};
 
+mod common;
+use common::FIXTURES;
+
 fn bundled() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/small-synth-v2")
 }
@@ -197,4 +200,41 @@ fn tensor_mismatches_name_the_first_tensor() {
     );
     edit_json(dir.path(), |v| v["architecture"]["heads"] = 3.into());
     assert!(open_err(dir.path()).contains("architecture field heads"));
+}
+
+#[test]
+fn rust_written_exports_open_and_round_trip() {
+    use infer::architecture::Architecture;
+    use infer::write_export::{random_tensors, write_export};
+    let tmp = tempfile::tempdir().unwrap();
+    // The fixture network written again from Rust predicts the same bits.
+    let tiny = Export::open(format!("{FIXTURES}/tiny")).unwrap();
+    let tensors: Vec<(String, Vec<f32>)> = tiny
+        .tensors()
+        .map(|t| (t.name.clone(), tiny.tensor(&t.name).unwrap().into_owned()))
+        .collect();
+    write_export(&tmp.path().join("tiny"), &tiny.architecture, &tensors).unwrap();
+    let again = Export::open(tmp.path().join("tiny")).unwrap();
+    assert_eq!(again.architecture, tiny.architecture);
+    for (name, values) in &tensors {
+        assert_eq!(again.tensor(name).unwrap().as_ref(), values.as_slice(), "{name}");
+        assert!(again.weights(name).unwrap().is_mapped(), "{name} read in place");
+    }
+    // Random paper-size weights: every tensor, PyTorch's init bounds.
+    let paper = Architecture::paper(false);
+    let random = random_tensors(&paper, 1);
+    assert_eq!(
+        random.iter().map(|(_, v)| v.len()).sum::<usize>(),
+        17_850_606
+    );
+    let (_, w) = random.iter().find(|(n, _)| n == "head.0.weight").unwrap();
+    assert!(w.iter().all(|v| v.abs() <= 1.0 / 16.0) && w.iter().any(|v| v.abs() > 0.05));
+    write_export(&tmp.path().join("paper"), &paper, &random).unwrap();
+    assert_eq!(
+        Export::open(tmp.path().join("paper")).unwrap().architecture,
+        paper
+    );
+    // Missing or misshapen tensors are named.
+    let err = write_export(&tmp.path().join("x"), &paper, &random[1..]).unwrap_err();
+    assert!(err.to_string().contains("tcn.convs.0.weight"), "{err}");
 }

@@ -3,14 +3,13 @@
 
 use std::path::PathBuf;
 
-use graph_build::graph::arrays::Array;
 use graph_build::{Batch, SceneGraph};
 use infer::{Model, Prediction};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{array_from_py, class_of, guard, raise};
+use crate::{arrays_from_dict, class_of, graph_from_dict, guard, raise};
 
 fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
     use infer::Error;
@@ -28,6 +27,13 @@ fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
         };
         raise(py, class, e.to_string())
     })
+}
+
+/// faer's GEMM rate (GFLOP/s) for `[m, k] x [k, n]` on one thread, median of `runs`
+/// (`infer::profile::gemm_gflops`), with the GIL released.
+#[pyfunction]
+pub(crate) fn gemm_gflops(py: Python<'_>, m: usize, n: usize, k: usize, runs: usize) -> f64 {
+    py.detach(|| infer::profile::gemm_gflops(m, n, k, runs))
 }
 
 /// The exported network at `path`, run by the Rust engine (see `cooptraj.Engine`).
@@ -72,16 +78,33 @@ impl Engine {
         .to_string()
     }
 
+    /// Per module of a forward pass on the graph dict `arrays` (on this thread, GIL released):
+    /// `(name, flops, matmul_flops, seconds)`, the time a median of `runs` passes.
+    fn profile(
+        &self,
+        py: Python<'_>,
+        arrays: &Bound<'_, PyAny>,
+        runs: usize,
+    ) -> PyResult<Vec<(String, u64, u64, f64)>> {
+        guard(|| {
+            let graph = graph_from_dict(py, arrays)?;
+            let costs = py.detach(|| {
+                let mut ws = infer::Workspace::default();
+                infer::profile::profile(&self.model, &graph, &mut ws, runs)
+            });
+            Ok(to_py(py, costs)?
+                .into_iter()
+                .map(|c| (c.name, c.flops, c.matmul_flops, c.seconds))
+                .collect())
+        })
+    }
+
     /// Predicts every actor of `arrays`, a graph dict or a batch dict (it has `scene_names`);
     /// returns `traj` [A, M, H, 2] (local frame), `traj_city` [A, M, H, 2] (float64), `logits`
     /// and `probs` [A, M], over all actors of the batch in order.
     fn predict(&self, py: Python<'_>, arrays: &Bound<'_, PyAny>) -> PyResult<Py<PyDict>> {
         guard(|| {
-            let dict = arrays.cast::<PyDict>().map_err(PyErr::from)?;
-            let arrays = dict
-                .iter()
-                .map(|(k, v)| array_from_py(k.extract::<String>()?, &v))
-                .collect::<PyResult<Vec<Array>>>()?;
+            let arrays = arrays_from_dict(arrays)?;
             let is_batch = arrays.iter().any(|a| a.name == "scene_names");
             let preds = py.detach(|| -> infer::Result<Vec<Prediction>> {
                 if is_batch {

@@ -82,7 +82,7 @@ pub(crate) fn class_of(e: &Error) -> &'static str {
     }
 }
 
-fn to_py<T>(py: Python<'_>, r: graph_build::Result<T>) -> PyResult<T> {
+pub(crate) fn to_py<T>(py: Python<'_>, r: graph_build::Result<T>) -> PyResult<T> {
     r.or_else(|e| raise(py, class_of(&e), e.to_string()))
 }
 
@@ -109,7 +109,7 @@ fn arrays_to_dict(py: Python<'_>, arrays: Vec<Array>) -> PyResult<Py<PyDict>> {
 
 /// Reads one array of a sample dict (NumPy arrays of the documented dtypes, `str`, or a sequence
 /// of `str`), copying it.
-pub(crate) fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
+fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<Array> {
     fn take<'py, T: numpy::Element + Copy>(
         value: &Bound<'py, PyAny>,
     ) -> Option<(Vec<usize>, Vec<T>)> {
@@ -149,12 +149,16 @@ pub(crate) fn array_from_py(name: String, value: &Bound<'_, PyAny>) -> PyResult<
     Ok(Array { name, shape, data })
 }
 
-fn graph_from_dict(py: Python<'_>, sample: &Bound<'_, PyAny>) -> PyResult<SceneGraph> {
-    let dict = sample.cast::<PyDict>().map_err(PyErr::from)?;
-    let arrays = dict
-        .iter()
+/// Every array of a dict of graph arrays (copied).
+pub(crate) fn arrays_from_dict(arrays: &Bound<'_, PyAny>) -> PyResult<Vec<Array>> {
+    let dict = arrays.cast::<PyDict>().map_err(PyErr::from)?;
+    dict.iter()
         .map(|(k, v)| array_from_py(k.extract::<String>()?, &v))
-        .collect::<PyResult<Vec<_>>>()?;
+        .collect()
+}
+
+pub(crate) fn graph_from_dict(py: Python<'_>, sample: &Bound<'_, PyAny>) -> PyResult<SceneGraph> {
+    let arrays = arrays_from_dict(sample)?;
     to_py(py, SceneGraph::from_arrays(arrays))
 }
 
@@ -317,6 +321,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(collate, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::gemm_gflops, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;

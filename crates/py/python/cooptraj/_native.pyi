@@ -41,6 +41,11 @@ class Engine:
     architecture_json: str
     def __init__(self, path: str, threads: int = 1) -> None: ...
     def predict(self, arrays: Dict[str, Any]) -> Dict[str, "np.ndarray"]: ...
+    def profile(self, arrays: Dict[str, Any], runs: int) -> List[Tuple[str, int, int, float]]:
+        """Per module of a forward pass on one graph: ``(name, flops, matmul_flops, seconds)``."""
+
+def gemm_gflops(m: int, n: int, k: int, runs: int) -> float:
+    """faer's GEMM rate, GFLOP/s, for ``[m, k] x [k, n]`` on one thread."""
 
 def collate(samples: Sequence[Dict[str, Any]]) -> Dict[str, Any]: ...
 def synth(out: str, scenes: int, seed: int) -> int:

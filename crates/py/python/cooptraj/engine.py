@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Union
+from typing import Any, Dict, List, Mapping, Union
 
 import numpy as np
 
@@ -58,6 +58,15 @@ class Engine:
         return EnginePrediction(
             traj=out["traj"], traj_city=out["traj_city"], logits=out["logits"], probs=out["probs"]
         )
+
+    def profile(self, arrays: Mapping[str, Any], runs: int = 3) -> List[Dict[str, Any]]:
+        """Per module of a forward pass on the graph dict ``arrays``, in forward order: ``name``,
+        ``flops`` (2 per multiply-add), ``matmul_flops`` (of which in matmuls) and ``ms`` (the
+        median of ``runs`` passes on one thread)."""
+        return [
+            {"name": n, "flops": f, "matmul_flops": m, "ms": s * 1e3}
+            for n, f, m, s in self._native.profile(dict(arrays), int(runs))
+        ]
 
     def __repr__(self) -> str:
         return f"Engine({self.path!r}, threads={self.threads})"
