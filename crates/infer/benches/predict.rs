@@ -20,7 +20,10 @@ fn scenes() -> Vec<SceneGraph> {
     let dir: PathBuf = if shared.is_dir() {
         shared
     } else {
-        eprintln!("{} absent: using the bundled fixture scenes", shared.display());
+        eprintln!(
+            "{} absent: using the bundled fixture scenes",
+            shared.display()
+        );
         root.join("tests/fixtures/argoverse1")
     };
     let ds = Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap();
@@ -32,7 +35,9 @@ fn scenes() -> Vec<SceneGraph> {
         seed: 0,
         epoch: 0,
     };
-    let mut graphs: Vec<SceneGraph> = (0..ds.len()).map(|i| ds.get(i, &sampling).unwrap()).collect();
+    let mut graphs: Vec<SceneGraph> = (0..ds.len())
+        .map(|i| ds.get(i, &sampling).unwrap())
+        .collect();
     graphs.sort_by_key(|g| g.lanes.ctr.len());
     graphs
 }

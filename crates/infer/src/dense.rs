@@ -22,7 +22,13 @@ pub struct Linear {
     pub n_in: usize,
     /// Output width.
     pub n_out: usize,
+    /// For narrow inputs (`n_in <= SMALL_INPUT`), the weight transposed, `[n_in, n_out]`: such a
+    /// product runs as `n_in` scaled row additions, which beats a GEMM's packing.
+    narrow: Option<Vec<f32>>,
 }
+
+/// The widest input [`Linear::apply`] multiplies without a GEMM.
+const SMALL_INPUT: usize = 8;
 
 impl Linear {
     /// `name.weight` (and `name.bias` if `bias`) of an export, `[n_out, n_in]`.
@@ -50,11 +56,18 @@ impl Linear {
                 format!("does not fit [{n_out}, {n_in}]"),
             ));
         }
+        let narrow = (n_in <= SMALL_INPUT).then(|| {
+            let w = weight.as_slice();
+            (0..n_in * n_out)
+                .map(|i| w[(i % n_out) * n_in + i / n_out])
+                .collect()
+        });
         Ok(Linear {
             weight,
             bias,
             n_in,
             n_out,
+            narrow,
         })
     }
 
@@ -63,6 +76,25 @@ impl Linear {
         debug_assert_eq!(x.len(), rows * self.n_in);
         debug_assert_eq!(out.len(), rows * self.n_out);
         if rows == 0 {
+            return;
+        }
+        if let Some(wt) = &self.narrow {
+            for (o, xr) in out
+                .chunks_exact_mut(self.n_out)
+                .zip(x.chunks_exact(self.n_in))
+            {
+                match (&self.bias, accumulate) {
+                    (Some(b), false) => o.copy_from_slice(b),
+                    (Some(b), true) => o.iter_mut().zip(b.iter()).for_each(|(v, b)| *v += b),
+                    (None, false) => o.fill(0.0),
+                    (None, true) => {}
+                }
+                for (&xv, w) in xr.iter().zip(wt.chunks_exact(self.n_out)) {
+                    for (v, &w) in o.iter_mut().zip(w) {
+                        *v += xv * w;
+                    }
+                }
+            }
             return;
         }
         let accum = if accumulate {
@@ -106,19 +138,30 @@ impl GroupNorm {
         })
     }
 
-    /// Normalises each row of `x` (`[N, C]`) over its C values (mean, biased variance, in f64),
-    /// then applies the per-channel affine map.
+    /// Normalises each row of `x` (`[N, C]`) over its C values (mean, then the biased variance
+    /// of the deviations, in f32 with eight partial sums), then applies the per-channel affine
+    /// map.
     pub fn apply_rows(&self, x: &mut [f32]) {
         let c = self.weight.len();
+        let (w, b) = (self.weight.as_slice(), self.bias.as_slice());
         for row in x.chunks_exact_mut(c) {
-            let mean = row.iter().map(|&v| v as f64).sum::<f64>() / c as f64;
-            let var = row.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / c as f64;
-            let inv = 1.0 / (var + GN_EPS as f64).sqrt();
-            for ((v, w), b) in row.iter_mut().zip(self.weight.iter()).zip(self.bias.iter()) {
-                *v = ((*v as f64 - mean) * inv * *w as f64 + *b as f64) as f32;
+            let mean = sum8(row.iter().copied()) / c as f32;
+            let var = sum8(row.iter().map(|&v| (v - mean) * (v - mean))) / c as f32;
+            let inv = 1.0 / (var + GN_EPS).sqrt();
+            for ((v, &w), &b) in row.iter_mut().zip(w).zip(b) {
+                *v = (*v - mean) * inv * w + b;
             }
         }
     }
+}
+
+/// A sum in eight interleaved partial sums (which the compiler keeps in one SIMD register).
+fn sum8(values: impl Iterator<Item = f32>) -> f32 {
+    let mut acc = [0f32; 8];
+    for (i, v) in values.enumerate() {
+        acc[i % 8] += v;
+    }
+    acc.iter().sum()
 }
 
 /// `x = max(x, 0)` in place.

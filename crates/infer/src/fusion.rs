@@ -19,6 +19,46 @@ const NEGATIVE_SLOPE: f32 = 0.2;
 /// PyG's softmax adds this to each denominator.
 const SOFTMAX_EPS: f32 = 1e-16;
 
+/// `e^x` for `x <= 0` (a softmax's shifted scores), within 2 ulp of the exact value (Cephes'
+/// `expf`: `x = n ln 2 + r`, a degree-6 polynomial in `r`, times `2^n`), and 0 below the
+/// smallest normal result, where a weight under 1e-38 changes no sum at f32 precision.
+///
+/// Written out rather than calling the C library's `expf`: this crate's loops are compiled for
+/// SSE2 and the library's AVX-512 `expf` costs a register-state transition on every return
+/// (measured: 60 % of the attention's time went to the instruction after the call).
+fn exp_or_zero(x: f32) -> f32 {
+    if x < MIN_EXP_ARG {
+        return 0.0;
+    }
+    let n = (x * std::f32::consts::LOG2_E + 0.5).floor();
+    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
+    let p = 1.987_569_2e-4;
+    let p = p * r + 1.398_199_9e-3;
+    let p = p * r + 8.333_452e-3;
+    let p = p * r + 4.166_579_6e-2;
+    let p = p * r + 0.166_666_65;
+    let p = p * r + 0.5;
+    let y = p * r * r + r + 1.0;
+    y * f32::from_bits(((n as i32 + 127) as u32) << 23)
+}
+
+/// `ln` of the smallest normal f32 (about -87.34).
+const MIN_EXP_ARG: f32 = -87.33;
+
+/// `sum a_i b_i` in eight interleaved partial sums (vectorisable, unlike one running sum).
+fn dot8(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let tail: f32 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    acc.iter().sum::<f32>() + tail
+}
+
 /// One GATv2Conv.
 #[derive(Debug, Clone)]
 struct Attention {
@@ -108,6 +148,31 @@ impl FusionEdges {
     /// Number of edges.
     pub fn len(&self) -> usize {
         self.src.len()
+    }
+
+    /// The edges into the targets `rows` (increasing node ids), renumbered so that target
+    /// `rows[i]` is target `i`.
+    pub fn restrict(&self, rows: &[u32]) -> FusionEdges {
+        let ptr = &self.by_target.ptr;
+        let (mut src, mut attr, mut new_ptr) = (Vec::new(), Vec::new(), vec![0i64]);
+        let dim = self.attr.len() / self.src.len().max(1);
+        for &u in rows {
+            for &k in &self.by_target.cols[ptr[u as usize] as usize..ptr[u as usize + 1] as usize] {
+                src.push(self.src[k as usize]);
+                attr.extend_from_slice(&self.attr[k as usize * dim..][..dim]);
+            }
+            new_ptr.push(src.len() as i64);
+        }
+        FusionEdges {
+            n_src: self.n_src,
+            n_dst: rows.len(),
+            by_target: Csr {
+                ptr: new_ptr,
+                cols: (0..src.len() as i64).collect(),
+            },
+            src,
+            attr,
+        }
     }
 
     /// Whether there is no edge.
@@ -245,6 +310,34 @@ impl FusionModule {
         Ok(())
     }
 
+    /// [`FusionModule::apply`] updating only the targets `rows` (increasing node ids) of the
+    /// full `x_dst`; the other rows keep their values.
+    pub fn apply_rows(
+        &self,
+        x_src: &[f32],
+        x_dst: &mut [f32],
+        edges: &FusionEdges,
+        rows: &[u32],
+        scratch: &mut FusionScratch,
+    ) -> Result<()> {
+        let d = self.d;
+        if x_dst.len() != edges.n_dst * d || rows.iter().any(|&u| u as usize >= edges.n_dst) {
+            return Err(Error::invalid(
+                "rows",
+                format!("target rows outside [0, {})", edges.n_dst),
+            ));
+        }
+        let mut part: Vec<f32> = Vec::with_capacity(rows.len() * d);
+        for &u in rows {
+            part.extend_from_slice(&x_dst[u as usize * d..][..d]);
+        }
+        self.apply(x_src, &mut part, &edges.restrict(rows), scratch)?;
+        for (&u, v) in rows.iter().zip(part.chunks_exact(d)) {
+            x_dst[u as usize * d..][..d].copy_from_slice(v);
+        }
+        Ok(())
+    }
+
     /// Adds the attention's weighted sums (without its bias) to `h`, target by target.
     #[allow(clippy::too_many_arguments)]
     fn attend(
@@ -260,6 +353,7 @@ impl FusionModule {
         let (d, heads) = (self.d, self.heads);
         let c = d / heads;
         let a = att.att.as_slice();
+        let mut z_buf = vec![0f32; d];
         let ptr = &edges.by_target.ptr;
         for (i, out) in h.chunks_exact_mut(d).enumerate() {
             let (lo, hi) = (ptr[i] as usize, ptr[i + 1] as usize);
@@ -273,20 +367,13 @@ impl FusionModule {
                 let k = k as usize;
                 let xl_j = &xl[edges.src[k] as usize * d..][..d];
                 let xe_k = &xe[k * d..][..d];
-                for hd in 0..heads {
-                    let r = hd * c..(hd + 1) * c;
-                    let mut s = 0f32;
-                    for (((&l, &rr), &ev), &w) in xl_j[r.clone()]
-                        .iter()
-                        .zip(&xr_i[r.clone()])
-                        .zip(&xe_k[r.clone()])
-                        .zip(&a[r])
-                    {
-                        let z = l + rr + ev;
-                        let z = if z > 0.0 { z } else { z * NEGATIVE_SLOPE };
-                        s += z * w;
-                    }
-                    scores.push(s);
+                // z = LeakyReLU(x_l + x_r + e) over all channels, then one dot per head.
+                for (((z, &l), &r), &e) in z_buf.iter_mut().zip(xl_j).zip(xr_i).zip(xe_k) {
+                    let v = l + r + e;
+                    *z = if v > 0.0 { v } else { v * NEGATIVE_SLOPE };
+                }
+                for (zh, ah) in z_buf.chunks_exact(c).zip(a.chunks_exact(c)) {
+                    scores.push(dot8(zh, ah));
                 }
             }
             // scores: [deg, heads]; softmax over the edges, per head.
@@ -297,7 +384,7 @@ impl FusionModule {
                     .fold(f32::NEG_INFINITY, f32::max);
                 let mut sum = 0f32;
                 for k in 0..deg {
-                    let v = (scores[k * heads + hd] - max).exp();
+                    let v = exp_or_zero(scores[k * heads + hd] - max);
                     scores[k * heads + hd] = v;
                     sum += v;
                 }
@@ -317,5 +404,26 @@ impl FusionModule {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_is_within_2_ulp_of_f64_exp() {
+        let mut x = -87.3f32;
+        while x <= 0.0 {
+            let want = (x as f64).exp();
+            let got = exp_or_zero(x) as f64;
+            assert!(
+                ((got - want) / want).abs() < 2.5e-7,
+                "exp({x}) = {got}, want {want}"
+            );
+            x += 0.013;
+        }
+        assert_eq!(exp_or_zero(0.0), 1.0);
+        assert_eq!(exp_or_zero(-100.0), 0.0);
     }
 }

@@ -2,6 +2,7 @@
 //! order of 4.5: TCN, lane encoder, MapNet, path encoder, the fusion and LaneConv modules of the
 //! architecture, and the head.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -15,7 +16,7 @@ use crate::encoder::NodeEncoder;
 use crate::error::{Error, Result};
 use crate::export::Export;
 use crate::fusion::{FusionEdges, FusionModule, FusionScratch};
-use crate::lane_conv::{LaneConvBlock, LaneConvScratch, Relations};
+use crate::lane_conv::{LaneConvBlock, LaneConvScratch, LayerRows, Relations};
 use crate::prediction::Prediction;
 use crate::tcn::{Tcn, TcnScratch, STEPS};
 
@@ -180,15 +181,29 @@ impl Model {
 
     /// [`Model::predict`] with caller-owned buffers.
     pub fn predict_with(&self, graph: &SceneGraph, ws: &mut Workspace) -> Result<Prediction> {
-        self.predict_traced(graph, ws, &mut |_, _| {})
+        self.forward(graph, ws, &mut |_, _| {}, true)
     }
 
     /// [`Model::predict_with`], reporting each module's output to `trace` as it is computed.
+    /// Every lane row is computed here; [`Model::predict_with`] computes in each LaneConv layer
+    /// and lane-target fusion module only the lanes the rest of the network reads (the lanes
+    /// within reach of L2A's and L2P's sources; [`LanePlan`]), which gives the same predictions
+    /// (float rounding aside) in less time.
     pub fn predict_traced(
         &self,
         graph: &SceneGraph,
         ws: &mut Workspace,
         trace: Trace<'_>,
+    ) -> Result<Prediction> {
+        self.forward(graph, ws, trace, false)
+    }
+
+    pub(crate) fn forward(
+        &self,
+        graph: &SceneGraph,
+        ws: &mut Workspace,
+        trace: Trace<'_>,
+        prune: bool,
     ) -> Result<Prediction> {
         graph.validate()?;
         let arch = &self.architecture;
@@ -237,8 +252,9 @@ impl Model {
             arch.lane_dilations,
             nl,
         )?;
+        let plan = LanePlan::new(self, graph, &lane_rel, prune);
         self.mapnet
-            .apply(&mut ws.lanes, &lane_rel, &mut ws.lane_conv)?;
+            .apply_rows(&mut ws.lanes, &lane_rel, &plan.mapnet, &mut ws.lane_conv)?;
         trace("mapnet", &ws.lanes);
 
         if let Some(enc) = &self.path_enc {
@@ -277,7 +293,7 @@ impl Model {
         for (name, module) in &self.modules {
             match module {
                 Module::L2l(block) => {
-                    block.apply(&mut ws.lanes, &lane_rel, &mut ws.lane_conv)?;
+                    block.apply_rows(&mut ws.lanes, &lane_rel, &plan.l2l, &mut ws.lane_conv)?;
                     trace(name, &ws.lanes);
                 }
                 Module::P2p(block) => {
@@ -309,7 +325,11 @@ impl Model {
                         *node_buf(ws, src) = x;
                         r
                     } else {
-                        let r = m.apply(&x_src, node_buf(ws, dst), &edges, &mut scratch);
+                        let x_dst = node_buf(ws, dst);
+                        let r = match plan.fusion_rows.get(name) {
+                            Some(rows) => m.apply_rows(&x_src, x_dst, &edges, rows, &mut scratch),
+                            None => m.apply(&x_src, x_dst, &edges, &mut scratch),
+                        };
                         *node_buf(ws, src) = x_src;
                         r
                     };
@@ -332,12 +352,106 @@ impl Model {
         Prediction::from_head(graph, &ws.out, arch.modes, arch.future_steps)
     }
 
+    /// The lane rows [`Model::predict`] computes in each LaneConv layer (MapNet's, then L2L's)
+    /// of `graph`, out of `graph`'s lane nodes.
+    pub fn lane_rows(&self, graph: &SceneGraph) -> Result<Vec<usize>> {
+        let plan = self.lane_plan(graph)?;
+        Ok(plan
+            .mapnet
+            .iter()
+            .chain(&plan.l2l)
+            .map(LayerRows::len)
+            .collect())
+    }
+
+    /// The pruned [`LanePlan`] of `graph` (validated).
+    pub(crate) fn lane_plan(&self, graph: &SceneGraph) -> Result<LanePlan> {
+        graph.validate()?;
+        let l = &graph.lanes;
+        let rel = relations(
+            "lane",
+            &l.pre,
+            &l.suc,
+            &[&l.left, &l.right],
+            self.architecture.lane_dilations,
+            l.ctr.len(),
+        )?;
+        Ok(LanePlan::new(self, graph, &rel, true))
+    }
+
     fn take_workspace(&self) -> Workspace {
         self.workspaces
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .pop()
             .unwrap_or_default()
+    }
+}
+
+/// The lane rows each lane module computes: every row, or with pruning only those the network
+/// reads later, found backwards from the modules that read lanes (L2A, L2P: the sources of their
+/// edges; a LaneConv layer: its rows and their sources, [`Relations::expand`]).
+pub(crate) struct LanePlan {
+    pub(crate) mapnet: Vec<LayerRows>,
+    pub(crate) l2l: Vec<LayerRows>,
+    /// Fusion modules into lanes that compute only some targets.
+    pub(crate) fusion_rows: HashMap<String, Vec<u32>>,
+}
+
+impl LanePlan {
+    pub(crate) fn new(model: &Model, graph: &SceneGraph, rel: &Relations, prune: bool) -> Self {
+        let layers = |block: Option<&LaneConvBlock>| block.map_or(0, LaneConvBlock::layers);
+        let l2l_block = model.modules.iter().find_map(|(_, m)| match m {
+            Module::L2l(b) => Some(b),
+            _ => None,
+        });
+        if !prune {
+            let all = rel.rows(None);
+            return LanePlan {
+                mapnet: vec![all.clone(); model.mapnet.layers()],
+                l2l: vec![all; layers(l2l_block)],
+                fusion_rows: HashMap::new(),
+            };
+        }
+        let mut need = vec![false; rel.nodes()];
+        let mut l2l = Vec::new();
+        let mut fusion_rows = HashMap::new();
+        let block_rows = |need: &mut Vec<bool>, count: usize| {
+            let mut plans: Vec<LayerRows> = (0..count)
+                .map(|_| {
+                    let p = rel.rows(Some(need));
+                    *need = rel.expand(need);
+                    p
+                })
+                .collect();
+            plans.reverse();
+            plans
+        };
+        for (name, module) in model.modules.iter().rev() {
+            match module {
+                Module::L2l(block) => l2l = block_rows(&mut need, block.layers()),
+                Module::P2p(_) => {}
+                Module::Fusion(_, k) => {
+                    let (_, src, dst) = Fusion::KINDS[*k];
+                    if dst == NodeType::Lane {
+                        let rows = (0..need.len() as u32)
+                            .filter(|&u| need[u as usize])
+                            .collect();
+                        fusion_rows.insert(name.clone(), rows);
+                    } else if src == NodeType::Lane {
+                        for &s in graph.fusion.sets()[*k].sources() {
+                            need[s as usize] = true;
+                        }
+                    }
+                }
+            }
+        }
+        let mapnet = block_rows(&mut need, model.mapnet.layers());
+        LanePlan {
+            mapnet,
+            l2l,
+            fusion_rows,
+        }
     }
 }
 

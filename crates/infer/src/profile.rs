@@ -9,6 +9,7 @@ use graph_build::SceneGraph;
 
 use crate::dense::Linear;
 use crate::error::Result;
+use crate::lane_conv::LayerRows;
 use crate::model::{Model, Workspace};
 
 /// One module of a forward pass.
@@ -25,10 +26,11 @@ pub struct ModuleCost {
 }
 
 impl Model {
-    /// The operations of each module of a forward pass on `graph`, in forward order, counted
-    /// from the shapes the engine multiplies (2 per multiply-add; an aggregation's adds and the
+    /// The operations of each module of a forward pass of [`Model::predict`] on `graph` (lane
+    /// rows pruned as it does), in forward order, counted from the shapes the engine multiplies (2 per multiply-add; an aggregation's adds and the
     /// attention's per-edge work count 1 per operation).
-    pub fn module_flops(&self, graph: &SceneGraph) -> Vec<ModuleCost> {
+    pub fn module_flops(&self, graph: &SceneGraph) -> Result<Vec<ModuleCost>> {
+        let plan = self.lane_plan(graph)?;
         let a = &self.architecture;
         let (d, s) = (a.d as u64, 50u64);
         let c = graph.counts();
@@ -47,19 +49,12 @@ impl Model {
         push("tcn", na * tcn, 0);
         let encoder = |n: u64, n_feat: u64| 2 * n * d * (2 + n_feat + 2 * d);
         push("lane_enc", encoder(nl, 6), 0);
-        let lane_conv = |n: u64, sets: &[&graph_build::graph::Edges], layers: usize| {
-            let used = sets.iter().filter(|e| !e.is_empty()).count() as u64;
-            let edges: u64 = sets.iter().map(|e| e.len() as u64).sum();
-            let per_layer = 2 * n * d * d * (2 + used);
-            (layers as u64 * per_layer, layers as u64 * edges * d)
+        let planned = |layers: &[LayerRows]| {
+            let rows: u64 = layers.iter().map(|l| l.product_rows() as u64).sum();
+            let edges: u64 = layers.iter().map(|l| l.edges() as u64).sum();
+            (2 * d * d * rows, edges * d)
         };
-        let l = &graph.lanes;
-        let lane_sets: Vec<&graph_build::graph::Edges> = l.pre[..a.lane_dilations.min(l.pre.len())]
-            .iter()
-            .chain(&l.suc[..a.lane_dilations.min(l.suc.len())])
-            .chain([&l.left, &l.right])
-            .collect();
-        let (m, o) = lane_conv(nl, &lane_sets, a.lane_layers);
+        let (m, o) = planned(&plan.mapnet);
         push("mapnet", m, o);
         if a.uses_paths() {
             push("path_enc", encoder(np, 2), 0);
@@ -67,7 +62,7 @@ impl Model {
         for name in &a.modules {
             match name.as_str() {
                 "l2l" => {
-                    let (m, o) = lane_conv(nl, &lane_sets, a.lane_layers);
+                    let (m, o) = planned(&plan.l2l);
                     push(name, m, o)
                 }
                 "p2p" => {
@@ -77,8 +72,14 @@ impl Model {
                         .iter()
                         .chain(&p.suc[..k.min(p.suc.len())])
                         .collect();
-                    let (m, o) = lane_conv(np, &sets, a.path_layers);
-                    push(name, m, o)
+                    let used = sets.iter().filter(|e| !e.is_empty()).count() as u64;
+                    let edges: u64 = sets.iter().map(|e| e.len() as u64).sum();
+                    let layers = a.path_layers as u64;
+                    push(
+                        name,
+                        layers * 2 * np * d * d * (2 + used),
+                        layers * edges * d,
+                    )
                 }
                 other => {
                     let k = Fusion::KINDS
@@ -86,9 +87,17 @@ impl Model {
                         .position(|(n, _, _)| *n == other)
                         .expect("the architecture was checked");
                     let (_, src, dst) = Fusion::KINDS[k];
-                    let e = graph.fusion.sets()[k].len() as u64;
-                    let (ns, nd) = (c.get(src) as u64, c.get(dst) as u64);
-                    let edge_dim = Fusion::attr_dim(src) as u64;
+                    let set = graph.fusion.sets()[k];
+                    let (ns, edge_dim) = (c.get(src) as u64, Fusion::attr_dim(src) as u64);
+                    let (nd, e) = match plan.fusion_rows.get(other) {
+                        Some(rows) => {
+                            let mut kept = vec![false; c.get(dst)];
+                            rows.iter().for_each(|&u| kept[u as usize] = true);
+                            let e = set.targets().iter().filter(|&&t| kept[t as usize]).count();
+                            (rows.len() as u64, e as u64)
+                        }
+                        None => (c.get(dst) as u64, set.len() as u64),
+                    };
                     let attn = if e > 0 {
                         2 * d * d * (ns + nd) + 2 * e * edge_dim * d
                     } else {
@@ -104,31 +113,36 @@ impl Model {
         }
         let (hw, ow) = (a.head_width as u64, a.output_width() as u64);
         push("head", 2 * na * (d * hw + hw * ow), 0);
-        out
+        Ok(out)
     }
 }
 
-/// [`Model::module_flops`] with each module's median time over `runs` forward passes (after
-/// one warm-up), on this thread with `ws`.
+/// [`Model::module_flops`] with each module's median time over `runs` forward passes of
+/// [`Model::predict_with`] (after one warm-up), on this thread with `ws`.
 pub fn profile(
     model: &Model,
     graph: &SceneGraph,
     ws: &mut Workspace,
     runs: usize,
 ) -> Result<Vec<ModuleCost>> {
-    let mut costs = model.module_flops(graph);
+    let mut costs = model.module_flops(graph)?;
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); costs.len()];
     for run in 0..runs.max(1) + 1 {
         let mut i = 0;
         let mut last = Instant::now();
-        model.predict_traced(graph, ws, &mut |_, _| {
-            let now = Instant::now();
-            if run > 0 && i < times.len() {
-                times[i].push((now - last).as_secs_f64());
-            }
-            i += 1;
-            last = Instant::now();
-        })?;
+        model.forward(
+            graph,
+            ws,
+            &mut |_, _| {
+                let now = Instant::now();
+                if run > 0 && i < times.len() {
+                    times[i].push((now - last).as_secs_f64());
+                }
+                i += 1;
+                last = Instant::now();
+            },
+            true,
+        )?;
     }
     for (c, t) in costs.iter_mut().zip(&mut times) {
         t.sort_by(f64::total_cmp);

@@ -217,8 +217,15 @@ fn rust_written_exports_open_and_round_trip() {
     let again = Export::open(tmp.path().join("tiny")).unwrap();
     assert_eq!(again.architecture, tiny.architecture);
     for (name, values) in &tensors {
-        assert_eq!(again.tensor(name).unwrap().as_ref(), values.as_slice(), "{name}");
-        assert!(again.weights(name).unwrap().is_mapped(), "{name} read in place");
+        assert_eq!(
+            again.tensor(name).unwrap().as_ref(),
+            values.as_slice(),
+            "{name}"
+        );
+        assert!(
+            again.weights(name).unwrap().is_mapped(),
+            "{name} read in place"
+        );
     }
     // Random paper-size weights: every tensor, PyTorch's init bounds.
     let paper = Architecture::paper(false);

@@ -114,9 +114,12 @@ fn check_case(model: &Model, st: &SafeTensors<'_>, graph: &SceneGraph, case: &st
         &f32s(st, &format!("out.{case}.probs")).1,
         &format!("{case}.probs"),
     );
-    // The same workspace again gives the same bits.
-    let again = model.predict_with(graph, &mut ws).unwrap();
-    assert_eq!(again, pred);
+    // Computing only the lane rows the network reads gives the same predictions, and the same
+    // workspace again the same bits.
+    let pruned = model.predict_with(graph, &mut ws).unwrap();
+    assert_close(&pruned.traj, &pred.traj, &format!("{case}.traj pruned"));
+    assert_close(&pruned.probs, &pred.probs, &format!("{case}.probs pruned"));
+    assert_eq!(model.predict_with(graph, &mut ws).unwrap(), pruned);
     compared
 }
 
@@ -148,6 +151,27 @@ fn every_module_and_the_predictions_match_pytorch_within_1e_4_relative() {
             _ => {}
         }
     }
+}
+
+#[test]
+fn pruning_skips_lanes_out_of_reach() {
+    let fixture = Fixture::load();
+    let (st, meta) = fixture.parts();
+    let model = Model::load(format!("{FIXTURES}/tiny")).unwrap();
+    let g = case_graph(&st, &meta, "mixed");
+    let rows = model.lane_rows(&g).unwrap();
+    let n = g.lanes.ctr.len();
+    assert_eq!(rows.len(), 4, "2 MapNet + 2 L2L layers");
+    assert!(
+        rows.windows(2).all(|w| w[0] >= w[1]),
+        "{rows:?} shrink towards L2A"
+    );
+    assert!(rows[3] < n / 2 && rows[0] <= n, "{rows:?} of {n}");
+    // Exactly the lanes L2A reads are computed by the last layer.
+    let mut sources: Vec<i64> = g.fusion.l2a.sources().to_vec();
+    sources.sort();
+    sources.dedup();
+    assert_eq!(rows[3], sources.len());
 }
 
 #[test]
