@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# README command 1: build everything and run the main job on the bundled defaults.
+# README command 1: build everything and run the main job, `cooptraj predict`, on bundled scenes
+# with the bundled weights; everything it writes goes to demo/.
 # Needs only the Rust toolchain pinned in rust-toolchain.toml (rustup installs it on first use).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,15 +8,22 @@ command -v cargo >/dev/null || { echo "cargo not found: install Rust from https:
 cargo build --release --locked
 bin=target/release/cooptraj
 
-echo "== synthetic data set: 20 scenes, seed 0, in demo/ =="
-"$bin" synth --out demo --scenes 20 --seed 0
-"$bin" summary demo/forecasting --maps demo/map_files
+echo "== 20 synthetic scenes of a held-out generator seed (the bundled weights trained on seed 7) =="
+"$bin" synth --out demo/synth --scenes 20 --seed 1001
 
-echo "== bundled real Argoverse 1 scenes (tests/fixtures) =="
-"$bin" summary tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files
+echo "== predict them with the bundled weights; the AOI transmits its path (configuration IV) =="
+"$bin" predict demo/synth/forecasting --maps demo/synth/map_files --theta-aoi \
+    --out demo/predictions --plot demo/plots
 
-echo "== graphs of the bundled real scenes (training-mode draws, seed 0) -> demo/graphs/*.npz =="
+echo "== a real Argoverse 1 scene (bundled), every other actor cooperating, half by trajectory =="
+echo "   (the bundled weights never saw real scenes: expect larger errors than above)"
+"$bin" predict tests/fixtures/argoverse1/forecasting/2645.csv \
+    --maps tests/fixtures/argoverse1/map_files --theta-gt 1 --theta-type 0.5 \
+    --out demo/predictions --plot demo/2645.png
+
+echo "== the graphs of the bundled real scenes, and how fast they build =="
 "$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
     --mode train --seed 0 --out demo/graphs
 "$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
     --mode train --time
+echo "plots: demo/plots/*.png and demo/2645.png; predictions: demo/predictions/*.json, *.npz"

@@ -38,7 +38,7 @@ enum Command {
         /// Scene CSV files, or folders of them.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
-        /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
+        /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
         #[arg(long)]
         maps: PathBuf,
     },
@@ -46,10 +46,10 @@ enum Command {
     Graph {
         /// A scene CSV file, or a folder of them.
         input: PathBuf,
-        /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
+        /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
         #[arg(long)]
         maps: PathBuf,
-        /// Output: FILE.npz for one scene, a folder (one <scene>.npz each) for a folder.
+        /// Output: FILE.npz for one scene, a folder (one `<scene>.npz` each) for a folder.
         #[arg(long, required_unless_present = "time")]
         out: Option<PathBuf>,
         /// Sampling rules: eval never draws the AOI and defaults theta to 0 and beta to 1;
@@ -87,11 +87,11 @@ enum Command {
     },
     /// Predict every actor of a scene (or of every scene in a folder) with the Rust engine; print
     /// the AOI's minADE / minFDE at K=1 and K=6 with and without the cooperative information,
-    /// write <scene>.json and <scene>.npz predictions, and optionally a plot.
+    /// write `<scene>.json` and `<scene>.npz` predictions, and optionally a plot.
     Predict {
         /// A scene CSV file, or a folder of them.
         input: PathBuf,
-        /// Folder holding pruned_argoverse_<CITY>_<ID>_vector_map.xml files.
+        /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
         #[arg(long)]
         maps: PathBuf,
         /// Export folder (model.json + model.safetensors); default: the bundled small network
@@ -118,10 +118,10 @@ enum Command {
         /// Seed of the simulated draws.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Output folder for <scene>.json and <scene>.npz.
+        /// Output folder for `<scene>.json` and `<scene>.npz`.
         #[arg(long, default_value = "predictions")]
         out: PathBuf,
-        /// Plot: FILE.png or FILE.svg for one scene; a folder (one <scene>.png each) for several.
+        /// Plot: FILE.png or FILE.svg for one scene; a folder (one `<scene>.png` each) for several.
         #[arg(long)]
         plot: Option<PathBuf>,
         /// Threads (default: all cores).

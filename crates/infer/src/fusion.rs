@@ -59,6 +59,14 @@ fn dot8(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// `out = x[rows]` for rows of width `d`.
+fn gather(x: &[f32], rows: &[u32], d: usize, out: &mut Vec<f32>) {
+    out.clear();
+    for &u in rows {
+        out.extend_from_slice(&x[u as usize * d..][..d]);
+    }
+}
+
 /// One GATv2Conv.
 #[derive(Debug, Clone)]
 struct Attention {
@@ -101,9 +109,33 @@ pub struct FusionEdges {
     src: Vec<i64>,
     /// `[E, edge_dim]` edge features.
     attr: Vec<f32>,
+    /// The sources with an edge, increasing: only their `lin_l` is computed.
+    sources: Vec<u32>,
+    /// Per edge, the position of its source in `sources`.
+    src_slot: Vec<u32>,
+    /// The targets with an edge, increasing: only their `lin_r` is computed.
+    targets: Vec<u32>,
 }
 
 impl FusionEdges {
+    /// `sources`, `src_slot` and `targets` of the edges held.
+    fn indexed(mut self) -> Self {
+        let mut slot = vec![u32::MAX; self.n_src];
+        let mut used: Vec<u32> = self.src.iter().map(|&s| s as u32).collect();
+        used.sort_unstable();
+        used.dedup();
+        for (i, &u) in used.iter().enumerate() {
+            slot[u as usize] = i as u32;
+        }
+        self.src_slot = self.src.iter().map(|&s| slot[s as usize]).collect();
+        self.sources = used;
+        let ptr = &self.by_target.ptr;
+        self.targets = (0..self.n_dst as u32)
+            .filter(|&u| ptr[u as usize] < ptr[u as usize + 1])
+            .collect();
+        self
+    }
+
     /// From a `[2, E]` edge index (row 0 source, row 1 target) over `n_src` source and `n_dst`
     /// target nodes, and the `[E, edge_dim]` features; every index is checked.
     pub fn new(
@@ -142,7 +174,11 @@ impl FusionEdges {
             by_target,
             src: src.to_vec(),
             attr: attr.to_vec(),
-        })
+            sources: Vec::new(),
+            src_slot: Vec::new(),
+            targets: Vec::new(),
+        }
+        .indexed())
     }
 
     /// Number of edges.
@@ -172,7 +208,11 @@ impl FusionEdges {
             },
             src,
             attr,
+            sources: Vec::new(),
+            src_slot: Vec::new(),
+            targets: Vec::new(),
         }
+        .indexed()
     }
 
     /// Whether there is no edge.
@@ -184,6 +224,7 @@ impl FusionEdges {
 /// Reusable buffers of [`FusionModule::apply`], grown on demand.
 #[derive(Debug, Default)]
 pub struct FusionScratch {
+    rows: Vec<f32>,
     xl: Vec<f32>,
     xr: Vec<f32>,
     xe: Vec<f32>,
@@ -273,6 +314,7 @@ impl FusionModule {
             return Ok(());
         }
         let FusionScratch {
+            rows,
             xl,
             xr,
             xe,
@@ -281,16 +323,19 @@ impl FusionModule {
             scores,
         } = scratch;
         let e = edges.len();
-        xl.resize(ns * d, 0.0);
-        xr.resize(nd * d, 0.0);
+        let (us, ut) = (edges.sources.len(), edges.targets.len());
+        xl.resize(us * d, 0.0);
+        xr.resize(ut * d, 0.0);
         xe.resize(e * d, 0.0);
         h.resize(nd * d, 0.0);
         y.resize(nd * d, 0.0);
         for l in &self.layers {
             l.self_proj.apply(x_dst, nd, h, false);
             if e > 0 {
-                l.att.lin_l.apply(x_src, ns, xl, false);
-                l.att.lin_r.apply(x_dst, nd, xr, false);
+                gather(x_src, &edges.sources, d, rows);
+                l.att.lin_l.apply(rows, us, xl, false);
+                gather(x_dst, &edges.targets, d, rows);
+                l.att.lin_r.apply(rows, ut, xr, false);
                 l.att.lin_edge.apply(&edges.attr, e, xe, false);
                 self.attend(&l.att, edges, xl, xr, xe, h, scores);
             }
@@ -355,17 +400,16 @@ impl FusionModule {
         let a = att.att.as_slice();
         let mut z_buf = vec![0f32; d];
         let ptr = &edges.by_target.ptr;
-        for (i, out) in h.chunks_exact_mut(d).enumerate() {
+        for (ti, &i) in edges.targets.iter().enumerate() {
+            let i = i as usize;
             let (lo, hi) = (ptr[i] as usize, ptr[i + 1] as usize);
-            if lo == hi {
-                continue;
-            }
+            let out = &mut h[i * d..][..d];
             let ids = &edges.by_target.cols[lo..hi];
-            let xr_i = &xr[i * d..][..d];
+            let xr_i = &xr[ti * d..][..d];
             scores.clear();
             for &k in ids {
                 let k = k as usize;
-                let xl_j = &xl[edges.src[k] as usize * d..][..d];
+                let xl_j = &xl[edges.src_slot[k] as usize * d..][..d];
                 let xe_k = &xe[k * d..][..d];
                 // z = LeakyReLU(x_l + x_r + e) over all channels, then one dot per head.
                 for (((z, &l), &r), &e) in z_buf.iter_mut().zip(xl_j).zip(xr_i).zip(xe_k) {
@@ -394,7 +438,7 @@ impl FusionModule {
                 }
             }
             for (k, &id) in ids.iter().enumerate() {
-                let xl_j = &xl[edges.src[id as usize] as usize * d..][..d];
+                let xl_j = &xl[edges.src_slot[id as usize] as usize * d..][..d];
                 for hd in 0..heads {
                     let alpha = scores[k * heads + hd];
                     let r = hd * c..(hd + 1) * c;

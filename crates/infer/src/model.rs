@@ -187,7 +187,7 @@ impl Model {
     /// [`Model::predict_with`], reporting each module's output to `trace` as it is computed.
     /// Every lane row is computed here; [`Model::predict_with`] computes in each LaneConv layer
     /// and lane-target fusion module only the lanes the rest of the network reads (the lanes
-    /// within reach of L2A's and L2P's sources; [`LanePlan`]), which gives the same predictions
+    /// within reach of L2A's and L2P's sources; [`Model::lane_rows`]), which gives the same predictions
     /// (float rounding aside) in less time.
     pub fn predict_traced(
         &self,

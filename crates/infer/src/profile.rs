@@ -89,17 +89,26 @@ impl Model {
                     let (_, src, dst) = Fusion::KINDS[k];
                     let set = graph.fusion.sets()[k];
                     let (ns, edge_dim) = (c.get(src) as u64, Fusion::attr_dim(src) as u64);
-                    let (nd, e) = match plan.fusion_rows.get(other) {
+                    let kept: Vec<bool> = match plan.fusion_rows.get(other) {
                         Some(rows) => {
                             let mut kept = vec![false; c.get(dst)];
                             rows.iter().for_each(|&u| kept[u as usize] = true);
-                            let e = set.targets().iter().filter(|&&t| kept[t as usize]).count();
-                            (rows.len() as u64, e as u64)
+                            kept
                         }
-                        None => (c.get(dst) as u64, set.len() as u64),
+                        None => vec![true; c.get(dst)],
                     };
+                    let nd = kept.iter().filter(|&&k| k).count() as u64;
+                    // lin_l over the sources with an edge, lin_r over the targets with one
+                    let (mut srcs, mut tgts) = (vec![false; ns as usize], vec![false; kept.len()]);
+                    let mut e = 0u64;
+                    for (&s, &t) in set.sources().iter().zip(set.targets()) {
+                        if kept[t as usize] {
+                            (srcs[s as usize], tgts[t as usize], e) = (true, true, e + 1);
+                        }
+                    }
+                    let count = |v: &[bool]| v.iter().filter(|&&b| b).count() as u64;
                     let attn = if e > 0 {
-                        2 * d * d * (ns + nd) + 2 * e * edge_dim * d
+                        2 * d * d * (count(&srcs) + count(&tgts)) + 2 * e * edge_dim * d
                     } else {
                         0
                     };

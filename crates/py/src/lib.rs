@@ -4,7 +4,7 @@
 //!
 //! - Graph arrays move from Rust into NumPy without a copy (`PyArray::from_vec` takes the
 //!   vector); strings become Python `str` lists.
-//! - Every call runs inside [`guard`]: a Rust panic becomes `cooptraj.CooptrajError`, never a
+//! - Every call runs inside `guard`: a Rust panic becomes `cooptraj.CooptrajError`, never a
 //!   `PanicException`.
 //! - Errors map onto `cooptraj.errors` (defined in Python so that they can also subclass
 //!   `ValueError`, `FileNotFoundError` and `OSError`).
