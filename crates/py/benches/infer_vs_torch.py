@@ -11,8 +11,10 @@ plain actors): the one with the most lane nodes and the one at the median. Runs:
 - batch 16 on 2 threads (the 16 scenes around the median lane count).
 
 Each timing is the median of ``--reps`` runs after one warm-up; both engines alternate, so they
-see the same load. PyTorch runs in both implementations (``fast``: our native LaneConv
-aggregation; ``plain``: the PyG reference form); the ratio uses the faster. Outputs agree within
+see the same load. PyTorch eager runs in both implementations (``fast``: our native
+LaneConv aggregation; ``plain``: the PyG reference form); the ratio uses the faster of the two.
+``torch.compile`` (of the plain form, which has no native calls to break the graph on) is timed
+beside them and reported as ``torch_compile``. Outputs agree within
 1e-4 relative (checked here too). The last lines read
 
     infer_ms rust=<x> torch=<y> ratio=<y/x> threads=1 batch=1 lane_nodes=<L>
@@ -35,6 +37,7 @@ import torch
 from cooptraj.export import export_model
 from cooptraj.nn import CoopTrajNet, config_from_preset
 from cooptraj.nn.layers import set_impl
+from train_step import _peak_rss_gib, _reset_peak_rss  # this folder's training benchmark
 
 REPO = Path(__file__).resolve().parents[3]
 SHARED = REPO.parent / "shared" / "data" / "argoverse1"
@@ -49,6 +52,23 @@ def timed(fn: Callable[[], Any], reps: int) -> float:
         fn()
         times.append((time.perf_counter() - t0) * 1e3)
     return statistics.median(times)
+
+
+def peak_extra_mib(fn: Callable[[], Any]) -> float:
+    """How far one call of ``fn`` raises the process's peak resident set above the resident set
+    before it, MiB (the peak is reset first: ``train_step.py``'s ``/proc/self/clear_refs``)."""
+    _reset_peak_rss()
+    before = _rss_mib()
+    fn()
+    return _peak_rss_gib() * 1024 - before
+
+
+def _rss_mib() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return 0.0
 
 
 def max_rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -111,26 +131,32 @@ def main() -> None:
             want = model(batch)
         err = max(max_rel(got.traj, want.traj.numpy()), max_rel(got.probs, want.probs.numpy()))
         rust_ms = timed(lambda: engine.predict(arrays), args.reps)
+        rust_peak = peak_extra_mib(lambda: engine.predict(arrays))
+        torch_peak = peak_extra_mib(torch_run(model, batch))
         torch_ms = {k: timed(torch_run(m, batch), args.reps) for k, m in variants.items()}
         if not args.no_compile and batch_size == 1:
             try:
-                if compiled is None:
-                    compiled = torch.compile(model, dynamic=True)
+                if compiled is None:  # the plain (pure PyG) form: no native calls to break on
+                    compiled = torch.compile(plain, dynamic=True)
                 torch_ms["compile"] = timed(torch_run(compiled, batch), args.reps)
             except Exception as e:  # noqa: BLE001 - report and go on without it
                 print(f"torch.compile failed here: {type(e).__name__}: {str(e)[:200]}")
                 args.no_compile = True
-        best = min(torch_ms, key=lambda k: torch_ms[k])
+        eager = {k: v for k, v in torch_ms.items() if k != "compile"}
+        best = min(eager, key=lambda k: eager[k])
         print(
             f"{name}: {lane_nodes} lane nodes, {len(arrays['actor_pos'])} actors, batch "
             f"{batch_size}, {threads} thread(s): rust {rust_ms:.1f} ms; torch "
             + ", ".join(f"{k} {v:.1f} ms" for k, v in torch_ms.items())
-            + f"; max relative difference {err:.1e}"
+            + f"; max relative difference {err:.1e}; peak memory above the resident set: "
+            f"rust {rust_peak:.0f} MiB, torch {torch_peak:.0f} MiB"
+            + (f"; {batch_size / rust_ms * 1e3:.1f} scenes/s in rust" if batch_size > 1 else "")
         )
         lines.append(
             f"infer_ms rust={rust_ms:.2f} torch={torch_ms[best]:.2f} "
             f"ratio={torch_ms[best] / rust_ms:.2f} threads={threads} batch={batch_size} "
             f"lane_nodes={lane_nodes} torch_impl={best}"
+            + (f" torch_compile={torch_ms['compile']:.2f}" if "compile" in torch_ms else "")
         )
     profile(engines[1], samples[largest], model.config.d, model.config.head_width, args.reps)
     for line in lines:

@@ -135,3 +135,21 @@ def test_engine_errors_name_the_file_tensor_or_array(
         engine.predict(bad)
     with pytest.raises(cooptraj.ArgumentError, match="threads"):
         cooptraj.Engine(tmp_path / "m", threads=0)
+
+
+def test_profile_counts_the_head_by_hand_and_lists_every_module(
+    tmp_path: Path, real: List[Dict[str, Any]]
+) -> None:
+    model = random_model("tiny", 0)
+    export_model(model, tmp_path / "m")
+    engine = cooptraj.Engine(tmp_path / "m")
+    rows = engine.profile(real[0], runs=1)
+    names = [r["name"] for r in rows]
+    c = model.config
+    assert names == ["tcn", "lane_enc", "mapnet", "path_enc", *c.modules, "head"]
+    a = len(real[0]["actor_pos"])
+    out = c.modes * c.future_steps * 2 + c.modes
+    head = next(r for r in rows if r["name"] == "head")
+    assert head["flops"] == 2 * a * (c.d * c.head_width + c.head_width * out)
+    assert all(0 <= r["matmul_flops"] <= r["flops"] and r["ms"] >= 0 for r in rows)
+    assert cooptraj._native.gemm_gflops(64, 64, 64, 3) > 0
