@@ -9,7 +9,7 @@
 use crate::error::{Error, Result};
 
 /// A CSR pattern with `rows` rows and entries in columns `< n_cols`, all values 1.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Csr {
     /// Row pointers, `[rows + 1]`: non-decreasing, from 0 to `cols.len()`.
     pub ptr: Vec<i64>,

@@ -130,9 +130,11 @@ impl FusionEdges {
         self.src_slot = self.src.iter().map(|&s| slot[s as usize]).collect();
         self.sources = used;
         let ptr = &self.by_target.ptr;
-        self.targets = (0..self.n_dst as u32)
-            .filter(|&u| ptr[u as usize] < ptr[u as usize + 1])
-            .collect();
+        let with_edges = |u: &u32| ptr[*u as usize] < ptr[*u as usize + 1];
+        let count = (0..self.n_dst as u32).filter(with_edges).count();
+        let mut targets = Vec::with_capacity(count);
+        targets.extend((0..self.n_dst as u32).filter(with_edges));
+        self.targets = targets;
         self
     }
 
@@ -190,8 +192,15 @@ impl FusionEdges {
     /// `rows[i]` is target `i`.
     pub fn restrict(&self, rows: &[u32]) -> FusionEdges {
         let ptr = &self.by_target.ptr;
-        let (mut src, mut attr, mut new_ptr) = (Vec::new(), Vec::new(), vec![0i64]);
         let dim = self.attr.len() / self.src.len().max(1);
+        let kept: usize = rows
+            .iter()
+            .map(|&u| (ptr[u as usize + 1] - ptr[u as usize]) as usize)
+            .sum();
+        let mut src = Vec::with_capacity(kept);
+        let mut attr = Vec::with_capacity(kept * dim);
+        let mut new_ptr = Vec::with_capacity(rows.len() + 1);
+        new_ptr.push(0i64);
         for &u in rows {
             for &k in &self.by_target.cols[ptr[u as usize] as usize..ptr[u as usize + 1] as usize] {
                 src.push(self.src[k as usize]);
@@ -225,6 +234,8 @@ impl FusionEdges {
 #[derive(Debug, Default)]
 pub struct FusionScratch {
     rows: Vec<f32>,
+    z: Vec<f32>,
+    part: Vec<f32>,
     xl: Vec<f32>,
     xr: Vec<f32>,
     xe: Vec<f32>,
@@ -315,6 +326,8 @@ impl FusionModule {
         }
         let FusionScratch {
             rows,
+            z,
+            part: _,
             xl,
             xr,
             xe,
@@ -337,7 +350,7 @@ impl FusionModule {
                 gather(x_dst, &edges.targets, d, rows);
                 l.att.lin_r.apply(rows, ut, xr, false);
                 l.att.lin_edge.apply(&edges.attr, e, xe, false);
-                self.attend(&l.att, edges, xl, xr, xe, h, scores);
+                self.attend(&l.att, edges, (xl, xr, xe), h, scores, z);
             }
             for row in h.chunks_exact_mut(d) {
                 for (v, b) in row.iter_mut().zip(l.att.bias.iter()) {
@@ -372,11 +385,12 @@ impl FusionModule {
                 format!("target rows outside [0, {})", edges.n_dst),
             ));
         }
-        let mut part: Vec<f32> = Vec::with_capacity(rows.len() * d);
-        for &u in rows {
-            part.extend_from_slice(&x_dst[u as usize * d..][..d]);
-        }
-        self.apply(x_src, &mut part, &edges.restrict(rows), scratch)?;
+        let mut part = std::mem::take(&mut scratch.part);
+        gather(x_dst, rows, d, &mut part);
+        let result = self.apply(x_src, &mut part, &edges.restrict(rows), scratch);
+        scratch.part = part;
+        result?;
+        let part = &scratch.part;
         for (&u, v) in rows.iter().zip(part.chunks_exact(d)) {
             x_dst[u as usize * d..][..d].copy_from_slice(v);
         }
@@ -384,21 +398,19 @@ impl FusionModule {
     }
 
     /// Adds the attention's weighted sums (without its bias) to `h`, target by target.
-    #[allow(clippy::too_many_arguments)]
     fn attend(
         &self,
         att: &Attention,
         edges: &FusionEdges,
-        xl: &[f32],
-        xr: &[f32],
-        xe: &[f32],
+        (xl, xr, xe): (&[f32], &[f32], &[f32]),
         h: &mut [f32],
         scores: &mut Vec<f32>,
+        z_buf: &mut Vec<f32>,
     ) {
         let (d, heads) = (self.d, self.heads);
         let c = d / heads;
         let a = att.att.as_slice();
-        let mut z_buf = vec![0f32; d];
+        z_buf.resize(d, 0.0);
         let ptr = &edges.by_target.ptr;
         for (ti, &i) in edges.targets.iter().enumerate() {
             let i = i as usize;

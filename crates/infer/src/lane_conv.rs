@@ -50,7 +50,7 @@ pub struct Relations {
 }
 
 /// The rows one layer computes, and per relation the part of them that receives an edge of it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct LayerRows {
     /// Node ids, increasing.
     rows: Vec<u32>,
@@ -111,36 +111,46 @@ impl Relations {
 
     /// The plan of a layer computing the rows marked in `needed` (`None`: every node).
     pub fn rows(&self, needed: Option<&[bool]>) -> LayerRows {
-        let rows: Vec<u32> = match needed {
-            Some(m) => (0..self.nodes as u32).filter(|&i| m[i as usize]).collect(),
-            None => (0..self.nodes as u32).collect(),
-        };
-        let rel = self
-            .csr
-            .iter()
-            .map(|csr| {
-                let (mut pos, mut ptr, mut cols) = (Vec::new(), vec![0i64], Vec::new());
-                for (i, &u) in rows.iter().enumerate() {
-                    let (a, z) = (
-                        csr.ptr[u as usize] as usize,
-                        csr.ptr[u as usize + 1] as usize,
-                    );
-                    if a < z {
-                        pos.push(i as u32);
-                        cols.extend_from_slice(&csr.cols[a..z]);
-                        ptr.push(cols.len() as i64);
-                    }
+        let mut out = LayerRows::default();
+        self.rows_into(needed, &mut out);
+        out
+    }
+
+    /// [`Relations::rows`] into `out`, reusing its buffers (no allocation once they are large
+    /// enough).
+    pub fn rows_into(&self, needed: Option<&[bool]>, out: &mut LayerRows) {
+        out.rows.clear();
+        match needed {
+            Some(m) => out
+                .rows
+                .extend((0..self.nodes as u32).filter(|&i| m[i as usize])),
+            None => out.rows.extend(0..self.nodes as u32),
+        }
+        out.rel.resize_with(self.csr.len(), Default::default);
+        for (csr, (pos, sub)) in self.csr.iter().zip(&mut out.rel) {
+            pos.clear();
+            sub.ptr.clear();
+            sub.cols.clear();
+            sub.ptr.push(0);
+            for (i, &u) in out.rows.iter().enumerate() {
+                let (a, z) = (
+                    csr.ptr[u as usize] as usize,
+                    csr.ptr[u as usize + 1] as usize,
+                );
+                if a < z {
+                    pos.push(i as u32);
+                    sub.cols.extend_from_slice(&csr.cols[a..z]);
+                    sub.ptr.push(sub.cols.len() as i64);
                 }
-                (pos, Csr { ptr, cols })
-            })
-            .collect();
-        LayerRows { rows, rel }
+            }
+        }
     }
 
     /// The rows a layer reads to compute the rows marked in `needed`: those and their sources
-    /// over every relation.
-    pub fn expand(&self, needed: &[bool]) -> Vec<bool> {
-        let mut out = needed.to_vec();
+    /// over every relation, into `out`.
+    pub fn expand(&self, needed: &[bool], out: &mut Vec<bool>) {
+        out.clear();
+        out.extend_from_slice(needed);
         for csr in &self.csr {
             for (u, w) in csr.ptr.windows(2).enumerate() {
                 if needed[u] {
@@ -150,7 +160,6 @@ impl Relations {
                 }
             }
         }
-        out
     }
 }
 

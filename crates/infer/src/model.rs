@@ -2,7 +2,6 @@
 //! order of 4.5: TCN, lane encoder, MapNet, path encoder, the fusion and LaneConv modules of the
 //! architecture, and the head.
 
-use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -65,6 +64,8 @@ pub struct Workspace {
     lane_conv: LaneConvScratch,
     fusion: FusionScratch,
     src_copy: Vec<f32>,
+    plan: LanePlan,
+    path_plan: Vec<LayerRows>,
     hidden: Vec<f32>,
     out: Vec<f32>,
 }
@@ -209,7 +210,7 @@ impl Model {
         let arch = &self.architecture;
         let d = arch.d;
         let counts = graph.counts();
-        let (na, nl, np) = (counts.actor, counts.lane, counts.path);
+        let (na, nl) = (counts.actor, counts.lane);
 
         // TCN on the actor sequences; the Baseline never sees a future (SPEC 4.7).
         ws.seq.clear();
@@ -252,9 +253,28 @@ impl Model {
             arch.lane_dilations,
             nl,
         )?;
-        let plan = LanePlan::new(self, graph, &lane_rel, prune);
+        let mut plan = std::mem::take(&mut ws.plan);
+        plan.build(self, graph, &lane_rel, prune);
+        let result = self.forward_modules(graph, ws, trace, &lane_rel, &plan);
+        ws.plan = plan;
+        result
+    }
+
+    /// [`Model::forward`] from MapNet on, with the lane rows of `plan`.
+    fn forward_modules(
+        &self,
+        graph: &SceneGraph,
+        ws: &mut Workspace,
+        trace: Trace<'_>,
+        lane_rel: &Relations,
+        plan: &LanePlan,
+    ) -> Result<Prediction> {
+        let arch = &self.architecture;
+        let d = arch.d;
+        let counts = graph.counts();
+        let (na, np) = (counts.actor, counts.path);
         self.mapnet
-            .apply_rows(&mut ws.lanes, &lane_rel, &plan.mapnet, &mut ws.lane_conv)?;
+            .apply_rows(&mut ws.lanes, lane_rel, &plan.mapnet, &mut ws.lane_conv)?;
         trace("mapnet", &ws.lanes);
 
         if let Some(enc) = &self.path_enc {
@@ -290,16 +310,20 @@ impl Model {
             }
         }
 
-        for (name, module) in &self.modules {
+        for (position, (name, module)) in self.modules.iter().enumerate() {
             match module {
                 Module::L2l(block) => {
-                    block.apply_rows(&mut ws.lanes, &lane_rel, &plan.l2l, &mut ws.lane_conv)?;
+                    block.apply_rows(&mut ws.lanes, lane_rel, &plan.l2l, &mut ws.lane_conv)?;
                     trace(name, &ws.lanes);
                 }
                 Module::P2p(block) => {
                     let p = &graph.paths;
                     let rel = relations("path", &p.pre, &p.suc, &[], arch.path_dilations, np)?;
-                    block.apply(&mut ws.paths, &rel, &mut ws.lane_conv)?;
+                    ws.path_plan.resize_with(block.layers(), Default::default);
+                    for plan in &mut ws.path_plan {
+                        rel.rows_into(None, plan);
+                    }
+                    block.apply_rows(&mut ws.paths, &rel, &ws.path_plan, &mut ws.lane_conv)?;
                     trace(name, &ws.paths);
                 }
                 Module::Fusion(m, k) => {
@@ -326,7 +350,7 @@ impl Model {
                         r
                     } else {
                         let x_dst = node_buf(ws, dst);
-                        let r = match plan.fusion_rows.get(name) {
+                        let r = match plan.fusion_rows(position) {
                             Some(rows) => m.apply_rows(&x_src, x_dst, &edges, rows, &mut scratch),
                             None => m.apply(&x_src, x_dst, &edges, &mut scratch),
                         };
@@ -376,7 +400,9 @@ impl Model {
             self.architecture.lane_dilations,
             l.ctr.len(),
         )?;
-        Ok(LanePlan::new(self, graph, &rel, true))
+        let mut plan = LanePlan::default();
+        plan.build(self, graph, &rel, true);
+        Ok(plan)
     }
 
     fn take_workspace(&self) -> Workspace {
@@ -390,54 +416,84 @@ impl Model {
 
 /// The lane rows each lane module computes: every row, or with pruning only those the network
 /// reads later, found backwards from the modules that read lanes (L2A, L2P: the sources of their
-/// edges; a LaneConv layer: its rows and their sources, [`Relations::expand`]).
+/// edges; a LaneConv layer: its rows and their sources, [`Relations::expand`]). Rebuilt in place
+/// for each graph, reusing its buffers.
+#[derive(Debug, Default)]
 pub(crate) struct LanePlan {
     pub(crate) mapnet: Vec<LayerRows>,
     pub(crate) l2l: Vec<LayerRows>,
-    /// Fusion modules into lanes that compute only some targets.
-    pub(crate) fusion_rows: HashMap<String, Vec<u32>>,
+    /// Per module of the model (in order): whether it is a fusion module into lanes that
+    /// computes only some targets, and those targets.
+    pub(crate) fusion_rows: Vec<(bool, Vec<u32>)>,
+    need: Vec<bool>,
+    next: Vec<bool>,
 }
 
 impl LanePlan {
-    pub(crate) fn new(model: &Model, graph: &SceneGraph, rel: &Relations, prune: bool) -> Self {
-        let layers = |block: Option<&LaneConvBlock>| block.map_or(0, LaneConvBlock::layers);
-        let l2l_block = model.modules.iter().find_map(|(_, m)| match m {
-            Module::L2l(b) => Some(b),
-            _ => None,
-        });
-        if !prune {
-            let all = rel.rows(None);
-            return LanePlan {
-                mapnet: vec![all.clone(); model.mapnet.layers()],
-                l2l: vec![all; layers(l2l_block)],
-                fusion_rows: HashMap::new(),
-            };
+    /// The restricted targets of module `m` (by position), if any.
+    pub(crate) fn fusion_rows(&self, m: usize) -> Option<&[u32]> {
+        self.fusion_rows
+            .get(m)
+            .and_then(|(on, rows)| on.then_some(rows.as_slice()))
+    }
+
+    pub(crate) fn build(
+        &mut self,
+        model: &Model,
+        graph: &SceneGraph,
+        rel: &Relations,
+        prune: bool,
+    ) {
+        let l2l_layers = model
+            .modules
+            .iter()
+            .find_map(|(_, m)| match m {
+                Module::L2l(b) => Some(b.layers()),
+                _ => None,
+            })
+            .unwrap_or(0);
+        self.mapnet
+            .resize_with(model.mapnet.layers(), Default::default);
+        self.l2l.resize_with(l2l_layers, Default::default);
+        self.fusion_rows
+            .resize_with(model.modules.len(), Default::default);
+        for (on, rows) in &mut self.fusion_rows {
+            *on = false;
+            rows.clear();
         }
-        let mut need = vec![false; rel.nodes()];
-        let mut l2l = Vec::new();
-        let mut fusion_rows = HashMap::new();
-        let block_rows = |need: &mut Vec<bool>, count: usize| {
-            let mut plans: Vec<LayerRows> = (0..count)
-                .map(|_| {
-                    let p = rel.rows(Some(need));
-                    *need = rel.expand(need);
-                    p
-                })
-                .collect();
-            plans.reverse();
-            plans
+        if !prune {
+            for p in self.mapnet.iter_mut().chain(&mut self.l2l) {
+                rel.rows_into(None, p);
+            }
+            return;
+        }
+        let LanePlan {
+            mapnet,
+            l2l,
+            fusion_rows,
+            need,
+            next,
+        } = self;
+        need.clear();
+        need.resize(rel.nodes(), false);
+        // Layers backwards: each computes the rows needed after it, and needs their sources.
+        let mut block_rows = |plans: &mut [LayerRows], need: &mut Vec<bool>| {
+            for p in plans.iter_mut().rev() {
+                rel.rows_into(Some(need), p);
+                rel.expand(need, next);
+                std::mem::swap(need, next);
+            }
         };
-        for (name, module) in model.modules.iter().rev() {
+        for (m, (_, module)) in model.modules.iter().enumerate().rev() {
             match module {
-                Module::L2l(block) => l2l = block_rows(&mut need, block.layers()),
+                Module::L2l(_) => block_rows(l2l, need),
                 Module::P2p(_) => {}
                 Module::Fusion(_, k) => {
                     let (_, src, dst) = Fusion::KINDS[*k];
                     if dst == NodeType::Lane {
-                        let rows = (0..need.len() as u32)
-                            .filter(|&u| need[u as usize])
-                            .collect();
-                        fusion_rows.insert(name.clone(), rows);
+                        let (on, rows) = &mut fusion_rows[m];
+                        *on = true;
+                        rows.extend((0..need.len() as u32).filter(|&u| need[u as usize]));
                     } else if src == NodeType::Lane {
                         for &s in graph.fusion.sets()[*k].sources() {
                             need[s as usize] = true;
@@ -446,12 +502,7 @@ impl LanePlan {
                 }
             }
         }
-        let mapnet = block_rows(&mut need, model.mapnet.layers());
-        LanePlan {
-            mapnet,
-            l2l,
-            fusion_rows,
-        }
+        block_rows(mapnet, need);
     }
 }
 

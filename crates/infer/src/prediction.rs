@@ -46,9 +46,10 @@ impl Prediction {
                 traj.push(xy[1] + pos[1]);
             }
             let max = lg.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            let exp: Vec<f32> = lg.iter().map(|&v| (v - max).exp()).collect();
-            let sum: f32 = exp.iter().sum();
-            probs.extend(exp.iter().map(|v| v / sum));
+            let first = probs.len();
+            probs.extend(lg.iter().map(|&v| (v - max).exp()));
+            let sum: f32 = probs[first..].iter().sum();
+            probs[first..].iter_mut().for_each(|p| *p /= sum);
             logits.extend_from_slice(lg);
         }
         if let Some(i) = traj.iter().chain(&probs).position(|v| !v.is_finite()) {

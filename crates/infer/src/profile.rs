@@ -59,7 +59,7 @@ impl Model {
         if a.uses_paths() {
             push("path_enc", encoder(np, 2), 0);
         }
-        for name in &a.modules {
+        for (position, name) in a.modules.iter().enumerate() {
             match name.as_str() {
                 "l2l" => {
                     let (m, o) = planned(&plan.l2l);
@@ -89,7 +89,7 @@ impl Model {
                     let (_, src, dst) = Fusion::KINDS[k];
                     let set = graph.fusion.sets()[k];
                     let (ns, edge_dim) = (c.get(src) as u64, Fusion::attr_dim(src) as u64);
-                    let kept: Vec<bool> = match plan.fusion_rows.get(other) {
+                    let kept: Vec<bool> = match plan.fusion_rows(position) {
                         Some(rows) => {
                             let mut kept = vec![false; c.get(dst)];
                             rows.iter().for_each(|&u| kept[u as usize] = true);

@@ -2,7 +2,11 @@
 
 #![allow(dead_code)] // each test binary uses part of this
 
-use safetensors::SafeTensors;
+use std::collections::HashMap;
+
+use graph_build::graph::arrays::{Array, Data};
+use graph_build::SceneGraph;
+use safetensors::{Dtype, SafeTensors};
 
 /// The fixture folder.
 pub const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
@@ -49,4 +53,57 @@ pub fn assert_close(got: &[f32], want: &[f32], what: &str) {
             "{what} element {i}: rust {a}, torch {b}"
         );
     }
+}
+
+/// Case `case`'s graph, from its arrays and the string arrays in the metadata.
+pub fn case_graph(st: &SafeTensors<'_>, meta: &HashMap<String, String>, case: &str) -> SceneGraph {
+    let prefix = format!("in.{case}.");
+    let mut arrays = Vec::new();
+    for (name, view) in st.tensors() {
+        let Some(short) = name.strip_prefix(&prefix) else {
+            continue;
+        };
+        let bytes = view.data();
+        let data = match view.dtype() {
+            Dtype::F32 => Data::F32(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+                    .collect(),
+            ),
+            Dtype::I64 => Data::I64(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| i64::from_le_bytes(b.try_into().unwrap()))
+                    .collect(),
+            ),
+            Dtype::U8 => Data::U8(bytes.to_vec()),
+            Dtype::BOOL => Data::Bool(bytes.iter().map(|&b| b != 0).collect()),
+            other => panic!("{name}: dtype {other:?}"),
+        };
+        arrays.push(Array {
+            name: short.to_string(),
+            shape: view.shape().to_vec(),
+            data,
+        });
+    }
+    for name in ["scene_name", "city", "actor_ids"] {
+        let json = &meta[&format!("{prefix}{name}")];
+        let (shape, values) = match serde_json::from_str::<serde_json::Value>(json).unwrap() {
+            serde_json::Value::String(s) => (vec![], vec![s]),
+            serde_json::Value::Array(v) => (
+                vec![v.len()],
+                v.into_iter()
+                    .map(|s| s.as_str().unwrap().to_string())
+                    .collect(),
+            ),
+            other => panic!("{name}: {other}"),
+        };
+        arrays.push(Array {
+            name: name.to_string(),
+            shape,
+            data: Data::Str(values),
+        });
+    }
+    SceneGraph::from_arrays(arrays).unwrap_or_else(|e| panic!("case {case}: {e}"))
 }
