@@ -153,3 +153,40 @@ def test_profile_counts_the_head_by_hand_and_lists_every_module(
     assert head["flops"] == 2 * a * (c.d * c.head_width + c.head_width * out)
     assert all(0 <= r["matmul_flops"] <= r["flops"] and r["ms"] >= 0 for r in rows)
     assert cooptraj._native.gemm_gflops(64, 64, 64, 3) > 0
+
+
+FORK_SCRIPT = """
+import multiprocessing as mp, sys
+import cooptraj
+import numpy as np
+ds = cooptraj.ArgoverseDataset(sys.argv[1], sys.argv[2], mode="train", seed=0)
+engine = cooptraj.Engine(sys.argv[3], threads=2)
+batch = ds.batch(range(len(ds)))
+want = engine.predict(batch).traj  # the parent now holds the engine's thread pool
+ctx = mp.get_context("fork")
+q = ctx.Queue()
+p = ctx.Process(target=lambda: q.put(engine.predict(batch).traj))
+p.start()
+got = q.get(timeout=120)
+p.join(60)
+assert np.array_equal(got, want)
+print("ok")
+"""
+
+
+def test_a_forked_child_predicts_on_its_own_pool(tmp_path: Path) -> None:
+    """The engine spreads scenes over the graph builder's module-owned pool: a child forked
+    after the parent used it makes its own instead of deadlocking on the inherited one."""
+    import subprocess
+    import sys
+
+    export_model(random_model("tiny", 0), tmp_path / "m")
+    script = tmp_path / "fork.py"
+    script.write_text(FORK_SCRIPT)
+    r = subprocess.run(
+        [sys.executable, script, SCENES, MAPS, tmp_path / "m"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0 and "ok" in r.stdout, r.stderr[-3000:]
