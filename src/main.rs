@@ -31,6 +31,37 @@ enum ModeArg {
     Train,
 }
 
+/// How cooperative information is simulated from a scene's future (SPEC section 2).
+#[derive(clap::Args)]
+struct CoopArgs {
+    /// Share of candidate actors that transmit, in [0, 1] (eval default 0; train: drawn).
+    #[arg(long)]
+    theta_gt: Option<f64>,
+    /// Share of transmitters that send a trajectory rather than a path, in [0, 1] (eval default
+    /// 0; train: drawn).
+    #[arg(long)]
+    theta_type: Option<f64>,
+    /// Evaluation: the AOI transmits its path.
+    #[arg(long)]
+    theta_aoi: bool,
+    /// Re-timing factor of every cooperative actor, in [0, 4] (eval default 1; train: U[0, 2)
+    /// per actor).
+    #[arg(long)]
+    beta: Option<f64>,
+}
+
+impl CoopArgs {
+    fn config(&self, mode: Mode) -> CoopConfig {
+        CoopConfig {
+            mode,
+            theta_gt: self.theta_gt,
+            theta_type: self.theta_type,
+            theta_aoi: self.theta_aoi,
+            beta: self.beta,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Read scenes with their city maps and print one summary line per scene.
@@ -63,19 +94,8 @@ enum Command {
         /// Epoch (another epoch, another draw).
         #[arg(long, default_value_t = 0)]
         epoch: u64,
-        /// Share of candidate actors that transmit, in [0, 1].
-        #[arg(long)]
-        theta_gt: Option<f64>,
-        /// Share of transmitters that send a trajectory rather than a path, in [0, 1].
-        #[arg(long)]
-        theta_type: Option<f64>,
-        /// Evaluation: the AOI transmits its path.
-        #[arg(long)]
-        theta_aoi: bool,
-        /// Re-timing factor of every cooperative actor, in [0, 4] (train default: U[0, 2) per
-        /// actor; eval default: 1).
-        #[arg(long)]
-        beta: Option<f64>,
+        #[command(flatten)]
+        coop: CoopArgs,
         /// Build every scene without writing, then print
         /// `build_ms median=<x> p95=<y> scenes=<n>` (one thread, after an untimed pass that
         /// loads the maps).
@@ -101,20 +121,9 @@ enum Command {
         /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
         #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
         coop: Option<PathBuf>,
-        /// Simulated: share of candidate actors (not the AOI) that transmit, in [0, 1]
-        /// (default 0).
-        #[arg(long)]
-        theta_gt: Option<f64>,
-        /// Simulated: share of transmitters that send a trajectory rather than a path, in [0, 1]
-        /// (default 0).
-        #[arg(long)]
-        theta_type: Option<f64>,
-        /// Simulated: the AOI transmits its path.
-        #[arg(long)]
-        theta_aoi: bool,
-        /// Simulated: re-timing factor of every cooperative actor, in [0, 4] (default 1).
-        #[arg(long)]
-        beta: Option<f64>,
+        /// Simulated cooperative information (evaluation rules: the AOI only by --theta-aoi).
+        #[command(flatten)]
+        simulated: CoopArgs,
         /// Seed of the simulated draws.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -171,10 +180,7 @@ fn main() -> ExitCode {
             maps,
             weights,
             coop,
-            theta_gt,
-            theta_type,
-            theta_aoi,
-            beta,
+            simulated,
             seed,
             out,
             plot,
@@ -185,13 +191,7 @@ fn main() -> ExitCode {
                     graph_build::coop::messages::CoopMessages::read(&file)?,
                 ),
                 None => {
-                    let config = CoopConfig {
-                        mode: Mode::Eval,
-                        theta_gt,
-                        theta_type,
-                        theta_aoi,
-                        beta,
-                    };
+                    let config = simulated.config(Mode::Eval);
                     config.validate()?;
                     predict::CoopSource::Simulated(Sampling {
                         config,
@@ -218,24 +218,15 @@ fn main() -> ExitCode {
             mode,
             seed,
             epoch,
-            theta_gt,
-            theta_type,
-            theta_aoi,
-            beta,
+            coop,
             time,
             threads,
         } => {
             let sampling = Sampling {
-                config: CoopConfig {
-                    mode: match mode {
-                        ModeArg::Eval => Mode::Eval,
-                        ModeArg::Train => Mode::Train,
-                    },
-                    theta_gt,
-                    theta_type,
-                    theta_aoi,
-                    beta,
-                },
+                config: coop.config(match mode {
+                    ModeArg::Eval => Mode::Eval,
+                    ModeArg::Train => Mode::Train,
+                }),
                 seed,
                 epoch,
             };

@@ -5,48 +5,16 @@
 //!
 //!     cargo bench -p cooptraj-infer --bench predict
 
-use std::path::{Path, PathBuf};
-
 use criterion::{criterion_group, criterion_main, Criterion};
-use graph_build::coop::sample::{CoopConfig, Mode};
-use graph_build::{Batch, Dataset, Sampling, SceneGraph};
-use infer::architecture::Architecture;
-use infer::write_export::{random_tensors, write_export};
-use infer::{Model, Workspace};
+use graph_build::Batch;
+use infer::Workspace;
 
-fn scenes() -> Vec<SceneGraph> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let shared = root.join("../shared/data/argoverse1");
-    let dir: PathBuf = if shared.is_dir() {
-        shared
-    } else {
-        eprintln!(
-            "{} absent: using the bundled fixture scenes",
-            shared.display()
-        );
-        root.join("tests/fixtures/argoverse1")
-    };
-    let ds = Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap();
-    let sampling = Sampling {
-        config: CoopConfig {
-            mode: Mode::Train,
-            ..CoopConfig::default()
-        },
-        seed: 0,
-        epoch: 0,
-    };
-    let mut graphs: Vec<SceneGraph> = (0..ds.len())
-        .map(|i| ds.get(i, &sampling).unwrap())
-        .collect();
-    graphs.sort_by_key(|g| g.lanes.ctr.len());
-    graphs
-}
+mod paper_scenes;
+use paper_scenes::{paper_model, scenes};
 
 fn bench(c: &mut Criterion) {
     let tmp = tempfile::tempdir().unwrap();
-    let arch = Architecture::paper(false);
-    write_export(tmp.path(), &arch, &random_tensors(&arch, 0)).unwrap();
-    let model = Model::load(tmp.path()).unwrap();
+    let model = paper_model(tmp.path());
     let graphs = scenes();
     let n = graphs.len();
     let mut group = c.benchmark_group("predict_paper");
@@ -58,7 +26,7 @@ fn bench(c: &mut Criterion) {
     }
     let mid = &graphs[n.saturating_sub(16) / 2..][..16.min(n)];
     let batch = Batch::collate(mid).unwrap();
-    let two = Model::load(tmp.path()).unwrap().with_threads(2);
+    let two = infer::Model::load(tmp.path()).unwrap().with_threads(2);
     group.bench_function(format!("batch{}_2threads", mid.len()), |b| {
         b.iter(|| two.predict_batch(&batch).unwrap())
     });

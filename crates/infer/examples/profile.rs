@@ -3,43 +3,20 @@
 //!
 //!     cargo run --release -p cooptraj-infer --example profile [-- RUNS]
 
-use std::path::Path;
-
-use graph_build::coop::sample::{CoopConfig, Mode};
-use graph_build::{Dataset, Sampling};
-use infer::architecture::Architecture;
 use infer::profile::profile;
-use infer::write_export::{random_tensors, write_export};
-use infer::{Model, Workspace};
+use infer::Workspace;
+
+#[path = "../benches/paper_scenes.rs"]
+mod paper_scenes;
+use paper_scenes::{paper_model, scenes};
 
 fn main() {
     let runs: usize = std::env::args()
         .nth(1)
         .map_or(5, |r| r.parse().expect("RUNS"));
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let shared = root.join("../shared/data/argoverse1");
-    let dir = if shared.is_dir() {
-        shared
-    } else {
-        root.join("tests/fixtures/argoverse1")
-    };
-    let ds = Dataset::open(&dir.join("forecasting"), &dir.join("map_files")).unwrap();
-    let sampling = Sampling {
-        config: CoopConfig {
-            mode: Mode::Train,
-            ..CoopConfig::default()
-        },
-        seed: 0,
-        epoch: 0,
-    };
-    let graph = (0..ds.len())
-        .map(|i| ds.get(i, &sampling).unwrap())
-        .max_by_key(|g| g.lanes.ctr.len())
-        .unwrap();
+    let graph = scenes().pop().expect("at least one scene");
     let tmp = tempfile::tempdir().unwrap();
-    let arch = Architecture::paper(false);
-    write_export(tmp.path(), &arch, &random_tensors(&arch, 0)).unwrap();
-    let model = Model::load(tmp.path()).unwrap();
+    let model = paper_model(tmp.path());
     let costs = profile(&model, &graph, &mut Workspace::default(), runs).unwrap();
     println!(
         "scene {}: {} lane nodes, {} actors; lane rows per LaneConv layer {:?}",
