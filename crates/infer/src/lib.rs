@@ -48,6 +48,7 @@ pub mod error;
 pub mod export;
 pub mod fusion;
 pub mod lane_conv;
+mod lane_plan;
 pub mod metrics;
 pub mod model;
 pub mod prediction;

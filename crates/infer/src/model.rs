@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::export::Export;
 use crate::fusion::{FusionEdges, FusionModule, FusionScratch};
 use crate::lane_conv::{LaneConvBlock, LaneConvScratch, LayerRows, Relations};
+use crate::lane_plan::LanePlan;
 use crate::prediction::Prediction;
 use crate::tcn::{Tcn, TcnScratch, STEPS};
 
@@ -24,7 +25,7 @@ const NOW_STEP: usize = 19;
 
 /// One module after MapNet.
 #[derive(Debug, Clone)]
-enum Module {
+pub(crate) enum Module {
     L2l(LaneConvBlock),
     P2p(LaneConvBlock),
     /// A fusion module and the index of its edge set in [`Fusion::KINDS`].
@@ -38,9 +39,9 @@ pub struct Model {
     pub architecture: Architecture,
     tcn: Tcn,
     lane_enc: NodeEncoder,
-    mapnet: LaneConvBlock,
+    pub(crate) mapnet: LaneConvBlock,
     path_enc: Option<NodeEncoder>,
-    modules: Vec<(String, Module)>,
+    pub(crate) modules: Vec<(String, Module)>,
     head_hidden: Linear,
     head_out: Linear,
     threads: usize,
@@ -411,98 +412,6 @@ impl Model {
             .unwrap_or_else(|e| e.into_inner())
             .pop()
             .unwrap_or_default()
-    }
-}
-
-/// The lane rows each lane module computes: every row, or with pruning only those the network
-/// reads later, found backwards from the modules that read lanes (L2A, L2P: the sources of their
-/// edges; a LaneConv layer: its rows and their sources, [`Relations::expand`]). Rebuilt in place
-/// for each graph, reusing its buffers.
-#[derive(Debug, Default)]
-pub(crate) struct LanePlan {
-    pub(crate) mapnet: Vec<LayerRows>,
-    pub(crate) l2l: Vec<LayerRows>,
-    /// Per module of the model (in order): whether it is a fusion module into lanes that
-    /// computes only some targets, and those targets.
-    pub(crate) fusion_rows: Vec<(bool, Vec<u32>)>,
-    need: Vec<bool>,
-    next: Vec<bool>,
-}
-
-impl LanePlan {
-    /// The restricted targets of module `m` (by position), if any.
-    pub(crate) fn fusion_rows(&self, m: usize) -> Option<&[u32]> {
-        self.fusion_rows
-            .get(m)
-            .and_then(|(on, rows)| on.then_some(rows.as_slice()))
-    }
-
-    pub(crate) fn build(
-        &mut self,
-        model: &Model,
-        graph: &SceneGraph,
-        rel: &Relations,
-        prune: bool,
-    ) {
-        let l2l_layers = model
-            .modules
-            .iter()
-            .find_map(|(_, m)| match m {
-                Module::L2l(b) => Some(b.layers()),
-                _ => None,
-            })
-            .unwrap_or(0);
-        self.mapnet
-            .resize_with(model.mapnet.layers(), Default::default);
-        self.l2l.resize_with(l2l_layers, Default::default);
-        self.fusion_rows
-            .resize_with(model.modules.len(), Default::default);
-        for (on, rows) in &mut self.fusion_rows {
-            *on = false;
-            rows.clear();
-        }
-        if !prune {
-            for p in self.mapnet.iter_mut().chain(&mut self.l2l) {
-                rel.rows_into(None, p);
-            }
-            return;
-        }
-        let LanePlan {
-            mapnet,
-            l2l,
-            fusion_rows,
-            need,
-            next,
-        } = self;
-        need.clear();
-        need.resize(rel.nodes(), false);
-        // Layers backwards: each computes the rows needed after it, and needs their sources.
-        let mut block_rows = |plans: &mut [LayerRows], need: &mut Vec<bool>| {
-            for p in plans.iter_mut().rev() {
-                rel.rows_into(Some(need), p);
-                rel.expand(need, next);
-                std::mem::swap(need, next);
-            }
-        };
-        for (m, (_, module)) in model.modules.iter().enumerate().rev() {
-            match module {
-                Module::L2l(_) => block_rows(l2l, need),
-                Module::P2p(_) => {}
-                Module::Fusion(_, k) => {
-                    let (_, src, dst) = Fusion::KINDS[*k];
-                    if dst == NodeType::Lane {
-                        let (on, rows) = &mut fusion_rows[m];
-                        *on = true;
-                        rows.extend((0..need.len() as u32).filter(|&u| need[u as usize]));
-                    } else if src == NodeType::Lane {
-                        for &s in graph.fusion.sets()[*k].sources() {
-                            need[s as usize] = true;
-                        }
-                    }
-                }
-            }
-        }
-        block_rows(mapnet, need);
     }
 }
 
