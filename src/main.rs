@@ -1,6 +1,7 @@
 //! `cooptraj`: the command-line tool. Each subcommand parses its arguments, calls the libraries
 //! and prints or writes the result; no logic lives here (`predict` in [`predict`]).
 
+mod mcap_cmd;
 mod predict;
 
 use std::path::{Path, PathBuf};
@@ -137,6 +138,11 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Drive logs as MCAP (docs/mcap.md): convert Argoverse scenes, or predict a log.
+    Mcap {
+        #[command(subcommand)]
+        command: McapCommand,
+    },
     /// Generate a synthetic data set in Argoverse 1 format (CSVs + a vector map).
     Synth {
         /// Output folder; receives forecasting/*.csv and map_files/.
@@ -151,6 +157,68 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum McapCommand {
+    /// Turn Argoverse scenes into a drive log: the map reference, the tracked objects of every
+    /// step, and the cooperative messages at each scene's step 19 (simulated as `predict` does,
+    /// or given with --coop).
+    Convert {
+        /// A scene CSV file, or a folder of them (one log, the scenes 10 s apart).
+        input: PathBuf,
+        /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
+        #[arg(long)]
+        maps: PathBuf,
+        /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
+        #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
+        coop: Option<PathBuf>,
+        /// Simulated cooperative information (evaluation rules: the AOI only by --theta-aoi).
+        #[command(flatten)]
+        simulated: CoopArgs,
+        /// Seed of the simulated draws.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// The log to write (.mcap).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Stream over a drive log: at every step with 2 s of history, predict every actor; write
+    /// the input topics, /cooptraj/predictions and a foxglove.SceneUpdate on /cooptraj/scene.
+    Predict {
+        /// The input log (.mcap).
+        input: PathBuf,
+        /// Export folder; default: the bundled small network (models/small-synth-v2).
+        #[arg(long)]
+        weights: Option<PathBuf>,
+        /// Folder of the Argoverse map files the log's map messages name.
+        #[arg(long, default_value = ".")]
+        maps: PathBuf,
+        /// The log to write (.mcap).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+}
+
+/// The cooperative information `--coop FILE` or the simulation options describe.
+fn coop_source(
+    coop: Option<PathBuf>,
+    simulated: &CoopArgs,
+    seed: u64,
+) -> Result<graph_build::coop::source::CoopSource, CliError> {
+    use graph_build::coop::source::CoopSource;
+    Ok(match coop {
+        Some(file) => CoopSource::Given(graph_build::coop::messages::CoopMessages::read(&file)?),
+        None => {
+            let config = simulated.config(Mode::Eval);
+            config.validate()?;
+            CoopSource::Simulated(Sampling {
+                config,
+                seed,
+                epoch: 0,
+            })
+        }
+    })
+}
+
 /// The errors of the tool: those of the libraries, and usage errors clap cannot see.
 #[derive(Debug, thiserror::Error)]
 enum CliError {
@@ -162,6 +230,8 @@ enum CliError {
     Weights { path: PathBuf, source: infer::Error },
     #[error(transparent)]
     Plot(#[from] scene_plot::Error),
+    #[error(transparent)]
+    Mcap(#[from] mcap_io::Error),
     #[error("{0}")]
     Usage(String),
 }
@@ -175,6 +245,31 @@ fn main() -> ExitCode {
     let result: Result<(), CliError> = match cli.command {
         Command::Summary { scenes, maps } => summary(&scenes, &maps).map_err(Into::into),
         Command::Synth { out, scenes, seed } => run_synth(&out, scenes, seed).map_err(Into::into),
+        Command::Mcap { command } => match command {
+            McapCommand::Convert {
+                input,
+                maps,
+                coop,
+                simulated,
+                seed,
+                out,
+            } => (|| {
+                let coop = coop_source(coop, &simulated, seed)?;
+                let files = scene_files(std::slice::from_ref(&input))?;
+                mcap_cmd::convert(&files, &maps, &coop, &out)
+            })(),
+            McapCommand::Predict {
+                input,
+                weights,
+                maps,
+                out,
+            } => mcap_cmd::predict(
+                &input,
+                &weights.unwrap_or_else(|| PathBuf::from(predict::DEFAULT_WEIGHTS)),
+                &maps,
+                &out,
+            ),
+        },
         Command::Predict {
             input,
             maps,
@@ -186,20 +281,7 @@ fn main() -> ExitCode {
             plot,
             threads,
         } => (|| {
-            let coop = match coop {
-                Some(file) => predict::CoopSource::Given(
-                    graph_build::coop::messages::CoopMessages::read(&file)?,
-                ),
-                None => {
-                    let config = simulated.config(Mode::Eval);
-                    config.validate()?;
-                    predict::CoopSource::Simulated(Sampling {
-                        config,
-                        seed,
-                        epoch: 0,
-                    })
-                }
-            };
+            let coop = coop_source(coop, &simulated, seed)?;
             let files = scene_files(std::slice::from_ref(&input))?;
             predict::run(&predict::PredictArgs {
                 files,

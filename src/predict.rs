@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use graph_build::argoverse1::csv::read_scene;
 use graph_build::atomic_write::write_atomic;
-use graph_build::coop::messages::CoopMessages;
 use graph_build::coop::sample::CoopConfig;
+use graph_build::coop::source::CoopSource;
 use graph_build::dataset::build_file;
 use graph_build::graph::arrays::{Array, Data};
 use graph_build::graph::build::build_scene_graph_given;
@@ -23,14 +23,6 @@ use crate::CliError;
 /// The weights `predict` uses without `--weights`: the `small` network trained on the synthetic
 /// data set (docs/results.md), bundled in the repository.
 pub const DEFAULT_WEIGHTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/small-synth-v2");
-
-/// Where the cooperative information comes from.
-pub enum CoopSource {
-    /// Simulated from each scene's future under these rules (evaluation mode).
-    Simulated(Sampling),
-    /// Given messages (`--coop`; one scene).
-    Given(CoopMessages),
-}
 
 /// The options of `cooptraj predict`.
 pub struct PredictArgs {

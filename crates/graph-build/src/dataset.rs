@@ -59,12 +59,22 @@ pub fn list_scenes(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The generator of scene `path`'s cooperative draws under `sampling` (what [`build_file`]
+/// draws from).
+pub fn scene_rng(path: &Path, sampling: &Sampling) -> rand_chacha::ChaCha8Rng {
+    sample_rng(sampling.seed, sampling.epoch, scene_key(path))
+}
+
 /// Reads one scene file and builds its graph (map from `maps`, loaded on first use).
 pub fn build_file(path: &Path, maps: &MapDir, sampling: &Sampling) -> Result<SceneGraph> {
     let scene = read_scene(path)?;
     let map = maps.get(&scene.city)?;
-    let mut rng = sample_rng(sampling.seed, sampling.epoch, scene_key(path));
-    build_scene_graph(&scene, &map, &sampling.config, &mut rng)
+    build_scene_graph(
+        &scene,
+        &map,
+        &sampling.config,
+        &mut scene_rng(path, sampling),
+    )
 }
 
 /// Scene files and the folder of their maps.

@@ -819,3 +819,52 @@ fn a_message_for_an_unknown_or_dropped_track_is_named() {
         "{err}"
     );
 }
+
+#[test]
+fn simulated_messages_rebuild_the_simulated_graph() {
+    use graph_build::dataset::scene_rng;
+    use graph_build::graph::build::{build_scene_graph_given, simulated_messages};
+    let ds = fixture_dataset();
+    let sampling = Sampling {
+        config: CoopConfig {
+            mode: Mode::Eval,
+            theta_gt: Some(1.0),
+            theta_type: Some(0.5),
+            theta_aoi: true,
+            beta: Some(0.7),
+        },
+        seed: 3,
+        epoch: 0,
+    };
+    for (i, path) in ds.scenes.iter().enumerate() {
+        let simulated = ds.get(i, &sampling).unwrap();
+        let scene = read_scene(path).unwrap();
+        let map = ds.maps.get(&scene.city).unwrap();
+        let messages =
+            simulated_messages(&scene, &sampling.config, &mut scene_rng(path, &sampling)).unwrap();
+        let given = build_scene_graph_given(&scene, &map, &messages).unwrap();
+        assert_eq!(given.actors.kind, simulated.actors.kind, "scene {i}");
+        assert_eq!(given.paths.owner, simulated.paths.owner, "scene {i}");
+        assert_eq!(given.trajs.owner, simulated.trajs.owner, "scene {i}");
+        let close = |a: &[[f32; 2]], b: &[[f32; 2]]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(p, q)| (p[0] - q[0]).abs() < 1e-4 && (p[1] - q[1]).abs() < 1e-4)
+        };
+        assert!(
+            close(&given.paths.pos, &simulated.paths.pos),
+            "scene {i} paths"
+        );
+        assert!(
+            close(&given.trajs.pos, &simulated.trajs.pos),
+            "scene {i} trajs"
+        );
+        assert!(given
+            .actors
+            .seq
+            .iter()
+            .zip(&simulated.actors.seq)
+            .all(|(a, b)| (a - b).abs() < 1e-4));
+    }
+}

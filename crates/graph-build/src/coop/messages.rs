@@ -43,6 +43,71 @@ pub struct CoopMessages {
     pub source_name: String,
 }
 
+impl CoopMessage {
+    /// A message of `kind` (`"path"`: points `[x, y]`; `"trajectory"`: points `[t, x, y]`),
+    /// checked against the ranges of the module docs; the error says what is wrong.
+    pub fn from_points(kind: &str, points: &[Vec<f64>]) -> std::result::Result<Self, String> {
+        if points.is_empty() || points.len() > MAX_MESSAGE_POINTS {
+            return Err(format!(
+                "{} points; a message holds 1 to {MAX_MESSAGE_POINTS}",
+                points.len()
+            ));
+        }
+        let width = match kind {
+            "path" => 2,
+            "trajectory" => 3,
+            other => {
+                return Err(format!(
+                    "kind {other:?}; expected \"path\" or \"trajectory\""
+                ))
+            }
+        };
+        let mut xy = Vec::with_capacity(points.len());
+        let mut times = Vec::with_capacity(points.len());
+        for (k, p) in points.iter().enumerate() {
+            if p.len() != width {
+                let want = if width == 2 { "[x, y]" } else { "[t, x, y]" };
+                return Err(format!("point {k} has {} values, not {want}", p.len()));
+            }
+            let (t, x, y) = if width == 2 {
+                (0.0, p[0], p[1])
+            } else {
+                (p[0], p[1], p[2])
+            };
+            if !(x.is_finite() && y.is_finite())
+                || x.abs() > MAX_ABS_COORD_M
+                || y.abs() > MAX_ABS_COORD_M
+            {
+                return Err(format!(
+                    "point {k} ({x}, {y}) is not finite or beyond 1e7 m"
+                ));
+            }
+            if width == 3 {
+                let after = times.last().copied().unwrap_or(0.0);
+                if !(t > after && t <= MAX_TRAJECTORY_TIME_S) {
+                    return Err(format!(
+                        "point {k} at t = {t} s: times must increase strictly within \
+                         (0, {MAX_TRAJECTORY_TIME_S}] s"
+                    ));
+                }
+                times.push(t);
+            }
+            xy.push([x, y]);
+        }
+        if width == 2 {
+            return Ok(CoopMessage::Path(xy));
+        }
+        let horizon = FUTURE_STEPS as f64 * STEP_S;
+        let last = times.last().copied().unwrap_or(0.0);
+        if last < horizon - 1e-9 {
+            return Err(format!(
+                "the trajectory ends at t = {last} s, before the {horizon} s horizon"
+            ));
+        }
+        Ok(CoopMessage::Trajectory(times.into_iter().zip(xy).collect()))
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileJson {
@@ -93,68 +158,7 @@ impl CoopMessages {
                 track: m.track_id.clone(),
                 detail,
             };
-            if m.points.is_empty() || m.points.len() > MAX_MESSAGE_POINTS {
-                return Err(fail(format!(
-                    "{} points; a message holds 1 to {MAX_MESSAGE_POINTS}",
-                    m.points.len()
-                )));
-            }
-            let width = match m.kind.as_str() {
-                "path" => 2,
-                "trajectory" => 3,
-                other => {
-                    return Err(fail(format!(
-                        "kind {other:?}; expected \"path\" or \"trajectory\""
-                    )))
-                }
-            };
-            let mut xy = Vec::with_capacity(m.points.len());
-            let mut times = Vec::with_capacity(m.points.len());
-            for (k, p) in m.points.iter().enumerate() {
-                if p.len() != width {
-                    let want = if width == 2 { "[x, y]" } else { "[t, x, y]" };
-                    return Err(fail(format!(
-                        "point {k} has {} values, not {want}",
-                        p.len()
-                    )));
-                }
-                let (t, x, y) = if width == 2 {
-                    (0.0, p[0], p[1])
-                } else {
-                    (p[0], p[1], p[2])
-                };
-                if !(x.is_finite() && y.is_finite())
-                    || x.abs() > MAX_ABS_COORD_M
-                    || y.abs() > MAX_ABS_COORD_M
-                {
-                    return Err(fail(format!(
-                        "point {k} ({x}, {y}) is not finite or beyond 1e7 m"
-                    )));
-                }
-                if width == 3 {
-                    let after = times.last().copied().unwrap_or(0.0);
-                    if !(t > after && t <= MAX_TRAJECTORY_TIME_S) {
-                        return Err(fail(format!(
-                            "point {k} at t = {t} s: times must increase strictly within \
-                             (0, {MAX_TRAJECTORY_TIME_S}] s"
-                        )));
-                    }
-                    times.push(t);
-                }
-                xy.push([x, y]);
-            }
-            let message = if width == 2 {
-                CoopMessage::Path(xy)
-            } else {
-                let horizon = FUTURE_STEPS as f64 * STEP_S;
-                if times.last().copied().unwrap_or(0.0) < horizon - 1e-9 {
-                    return Err(fail(format!(
-                        "the trajectory ends at t = {} s, before the {horizon} s horizon",
-                        times.last().copied().unwrap_or(0.0)
-                    )));
-                }
-                CoopMessage::Trajectory(times.into_iter().zip(xy).collect())
-            };
+            let message = CoopMessage::from_points(&m.kind, &m.points).map_err(fail)?;
             if out.by_track.insert(m.track_id.clone(), message).is_some() {
                 return Err(fail("a second message for this track".into()));
             }

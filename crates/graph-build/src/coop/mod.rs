@@ -6,3 +6,4 @@ pub mod messages;
 pub mod path;
 pub mod retime;
 pub mod sample;
+pub mod source;

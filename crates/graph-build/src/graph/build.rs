@@ -10,7 +10,7 @@ use super::lanes::{build_lane_graph, LaneGraph};
 use super::paths::build_paths;
 use super::scene_graph::{Actors, Lanes, Paths, SceneGraph, Trajs};
 use super::trajs::build_trajs;
-use crate::coop::messages::{trajectory_steps, CoopMessage, CoopMessages};
+use crate::coop::messages::{trajectory_steps, CoopMessage, CoopMessages, STEP_S};
 use crate::coop::sample::{draw, CoopConfig, CoopKind};
 use crate::error::{Error, Result};
 use crate::frame::{normalize, Normalized};
@@ -150,6 +150,46 @@ pub fn given_parts(
         q[a] = Some(points);
     }
     Ok(actor_parts(scene, norm, &futures, &kinds, &q))
+}
+
+/// The cooperative messages the simulation of [`cooperative_parts`] transmits for `scene` under
+/// `config` (the same draws from `rng`), city frame: each path actor's re-timed future as a path,
+/// each trajectory actor's as points at t = 0.1, ..., 3.0 s. Built into a graph with
+/// [`build_scene_graph_given`] they give the simulated graph (float rounding of the frame
+/// round trip aside).
+pub fn simulated_messages(
+    scene: &Scene,
+    config: &CoopConfig,
+    rng: &mut impl Rng,
+) -> Result<CoopMessages> {
+    let norm = normalize(scene)?;
+    let futures = futures(scene, &norm);
+    let candidates: Vec<bool> = (0..norm.actors.len())
+        .map(|a| futures.is_complete(a))
+        .collect();
+    let coop = draw(&candidates, config, rng)?;
+    let q = cooperative_futures(&futures, &coop.kinds, &coop.beta);
+    let mut out = CoopMessages {
+        by_track: Default::default(),
+        source_name: format!("simulation of scene {}", scene.name),
+    };
+    for (a, points) in q.iter().enumerate() {
+        let Some(points) = points else { continue };
+        let city: Vec<[f64; 2]> = points.iter().map(|&p| norm.frame.to_city(p)).collect();
+        let message = match coop.kinds[a] {
+            CoopKind::Path => CoopMessage::Path(city),
+            CoopKind::Trajectory => CoopMessage::Trajectory(
+                city.into_iter()
+                    .enumerate()
+                    .map(|(k, p)| ((k + 1) as f64 * STEP_S, p))
+                    .collect(),
+            ),
+            CoopKind::None => continue,
+        };
+        let track = &scene.track_ids[norm.actors.track[a] as usize].0;
+        out.by_track.insert(track.clone(), message);
+    }
+    Ok(out)
 }
 
 /// The actor, path and trajectory arrays from what each actor transmits (`kinds`) and its points

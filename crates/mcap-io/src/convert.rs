@@ -1,0 +1,189 @@
+//! `cooptraj mcap convert`: Argoverse scenes to a drive log. Per scene: the map reference at its
+//! first step, the tracked objects of every step, and at step 19 (the scene's present) the
+//! cooperative messages, simulated from its future or given ([`CoopSource`]). Scenes follow one
+//! another with 10 s between them (their timestamps shifted where they would overlap).
+
+use std::path::{Path, PathBuf};
+
+use graph_build::argoverse1::csv::read_scene;
+use graph_build::coop::messages::CoopMessage;
+use graph_build::coop::source::CoopSource;
+use graph_build::dataset::scene_rng;
+use graph_build::graph::build::simulated_messages;
+use graph_build::scene::NOW_STEP;
+use graph_build::{MapDir, Scene};
+
+use crate::error::{Error, Result};
+use crate::messages::{
+    CoopMessageJson, CoopPoint, LaneMapJson, Time, TrackedObject, TrackedObjects,
+};
+use crate::schemas::*;
+use crate::writer::{LogWriter, SchemaSpec};
+
+/// Gap between consecutive scenes of one log, nanoseconds.
+const SCENE_GAP_NS: u64 = 10_000_000_000;
+
+/// What [`convert`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvertReport {
+    /// The log.
+    pub path: PathBuf,
+    /// Scenes converted.
+    pub scenes: usize,
+    /// Messages written.
+    pub messages: usize,
+}
+
+/// The input schemas.
+pub(crate) fn input_schemas() -> [SchemaSpec; 3] {
+    [
+        SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema()),
+        SchemaSpec::json(COOP_SCHEMA, &coop_schema()),
+        SchemaSpec::json(MAP_SCHEMA, &map_schema()),
+    ]
+}
+
+/// Converts `scenes` (CSV files, in order) with the maps of `maps` into the log `out`;
+/// `progress` is called after each scene.
+pub fn convert(
+    scenes: &[PathBuf],
+    maps: &MapDir,
+    coop: &CoopSource,
+    out: &Path,
+    mut progress: impl FnMut(usize),
+) -> Result<ConvertReport> {
+    if let CoopSource::Given(_) = coop {
+        if scenes.len() != 1 {
+            return Err(build_error(
+                out,
+                graph_build::Error::InvalidArgument {
+                    name: "coop",
+                    detail: format!(
+                        "given messages are one scene's; {} scenes given",
+                        scenes.len()
+                    ),
+                },
+            ));
+        }
+    }
+    let [objects, coop_schema, map_schema] = input_schemas();
+    let mut log = LogWriter::create(out)?;
+    let mut messages = 0;
+    let mut next_start = 0u64;
+    for (i, path) in scenes.iter().enumerate() {
+        let scene = read_scene(path).map_err(|e| build_error(path, e))?;
+        let map = maps.get(&scene.city).map_err(|e| build_error(path, e))?;
+        let times = step_times(&scene, next_start);
+        let map_file = map
+            .source
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned());
+        let map_message = LaneMapJson {
+            city: scene.city.0.clone(),
+            map_file,
+            lanes: None,
+        };
+        log.write_json(MAP_TOPIC, &map_schema, times[0], &map_message)?;
+        messages += 1;
+        let cooperative = match coop {
+            CoopSource::Simulated(sampling) => {
+                simulated_messages(&scene, &sampling.config, &mut scene_rng(path, sampling))
+                    .map_err(|e| build_error(path, e))?
+            }
+            CoopSource::Given(m) => m.clone(),
+        };
+        for (step, &t) in times.iter().enumerate() {
+            log.write_json(OBJECTS_TOPIC, &objects, t, &objects_at(&scene, step, t))?;
+            messages += 1;
+            if step == NOW_STEP {
+                for (id, message) in &cooperative.by_track {
+                    log.write_json(COOP_TOPIC, &coop_schema, t, &coop_json(id, message, t))?;
+                    messages += 1;
+                }
+            }
+        }
+        next_start = times[times.len() - 1] + SCENE_GAP_NS;
+        progress(i + 1);
+    }
+    let path = log.finish()?;
+    Ok(ConvertReport {
+        path,
+        scenes: scenes.len(),
+        messages,
+    })
+}
+
+/// The log times of `scene`'s steps, nanoseconds: its own timestamps, shifted to start no earlier
+/// than `earliest`.
+fn step_times(scene: &Scene, earliest: u64) -> Vec<u64> {
+    let first = (scene.timestamps_s[0] * 1e9).round().max(0.0) as u64;
+    let shift = earliest.saturating_sub(first);
+    scene
+        .timestamps_s
+        .iter()
+        .map(|&t| (t * 1e9).round().max(0.0) as u64 + shift)
+        .collect()
+}
+
+fn objects_at(scene: &Scene, step: usize, time: u64) -> TrackedObjects {
+    let objects = (0..scene.num_tracks())
+        .filter_map(|k| {
+            let p = scene.position(k, step)?;
+            Some(TrackedObject {
+                id: scene.track_ids[k].0.clone(),
+                object_type: scene.object_types[k].as_str().to_string(),
+                x: p[0],
+                y: p[1],
+                heading: None,
+                velocity: None,
+            })
+        })
+        .collect();
+    TrackedObjects {
+        timestamp: Time::from_nanos(time),
+        frame_id: "map".into(),
+        objects,
+    }
+}
+
+pub(crate) fn coop_json(id: &str, message: &CoopMessage, time: u64) -> CoopMessageJson {
+    let (kind, points) = match message {
+        CoopMessage::Path(points) => (
+            "path",
+            points
+                .iter()
+                .map(|p| CoopPoint {
+                    t: None,
+                    x: p[0],
+                    y: p[1],
+                })
+                .collect(),
+        ),
+        CoopMessage::Trajectory(points) => (
+            "trajectory",
+            points
+                .iter()
+                .map(|&(t, p)| CoopPoint {
+                    t: Some(t),
+                    x: p[0],
+                    y: p[1],
+                })
+                .collect(),
+        ),
+    };
+    CoopMessageJson {
+        timestamp: Time::from_nanos(time),
+        frame_id: "map".into(),
+        id: id.to_string(),
+        kind: kind.into(),
+        points,
+    }
+}
+
+pub(crate) fn build_error(path: &Path, source: graph_build::Error) -> Error {
+    Error::Build {
+        path: path.to_path_buf(),
+        position: None,
+        source: Box::new(source),
+    }
+}

@@ -1,0 +1,276 @@
+//! Convert an Argoverse scene to a drive log, predict it, read the result back: the prediction
+//! at the scene's last history step equals the engine on the scene's own graph; the topics and
+//! schemas are those documented; bad logs are named errors with their position, and a failed
+//! pass leaves no file under the target name.
+
+use std::path::{Path, PathBuf};
+
+use graph_build::coop::sample::{CoopConfig, Mode};
+use graph_build::coop::source::CoopSource;
+use graph_build::dataset::build_file;
+use graph_build::{MapDir, Sampling};
+use infer::Model;
+use mcap_io::convert::convert;
+use mcap_io::predict_log::{predict_log, StepPrediction};
+use mcap_io::schemas::*;
+use mcap_io::writer::{LogWriter, SchemaSpec};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn fixtures() -> (PathBuf, PathBuf) {
+    let f = root().join("tests/fixtures/argoverse1");
+    (f.join("forecasting"), f.join("map_files"))
+}
+
+fn model() -> Model {
+    Model::load(root().join("models/small-synth-v2")).unwrap()
+}
+
+fn sampling() -> Sampling {
+    Sampling {
+        config: CoopConfig {
+            mode: Mode::Eval,
+            theta_gt: Some(1.0),
+            theta_type: Some(0.5),
+            theta_aoi: true,
+            beta: Some(0.8),
+        },
+        seed: 1,
+        epoch: 0,
+    }
+}
+
+/// Every message of a log: topic, schema name, schema encoding, message encoding, data.
+fn read_log(path: &Path) -> Vec<(String, String, String, String, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            let s = m.channel.schema.clone().unwrap();
+            (
+                m.channel.topic.clone(),
+                s.name.clone(),
+                s.encoding.clone(),
+                m.channel.message_encoding.clone(),
+                m.data.to_vec(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn predictions_at_the_present_equal_the_engine_on_the_scene() {
+    let (scenes, maps) = fixtures();
+    let tmp = tempfile::tempdir().unwrap();
+    let (drive, out) = (tmp.path().join("drive.mcap"), tmp.path().join("out.mcap"));
+    let scene = scenes.join("2645.csv");
+    let map_dir = MapDir::open(&maps).unwrap();
+    let coop = CoopSource::Simulated(sampling());
+    let report = convert(
+        std::slice::from_ref(&scene),
+        &map_dir,
+        &coop,
+        &drive,
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(report.scenes, 1);
+    let model = model();
+    let mut steps: Vec<StepPrediction> = Vec::new();
+    let r = predict_log(
+        &drive,
+        &model,
+        &maps,
+        &out,
+        |_, _| {},
+        |s| steps.push(s.clone()),
+    )
+    .unwrap();
+    assert_eq!(r.predictions, 31, "steps 19..49 of a 50-step scene");
+    assert!(r.warnings.is_empty());
+
+    // Step 19: the same graph as the scene file's, up to the frame round trip of the messages.
+    let first = &steps[0];
+    let want_graph = build_file(&scene, &map_dir, &sampling()).unwrap();
+    assert_eq!(first.graph.actors.ids, want_graph.actors.ids);
+    assert_eq!(first.graph.actors.kind, want_graph.actors.kind);
+    assert!(want_graph.actors.kind.contains(&1) && want_graph.actors.kind.contains(&2));
+    let want = model.predict(&want_graph).unwrap();
+    let got = &first.prediction;
+    for (a, b) in got.traj_city.iter().zip(&want.traj_city) {
+        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+    }
+    for (a, b) in got.probs.iter().zip(&want.probs) {
+        assert!((a - b).abs() < 1e-4, "{a} vs {b}");
+    }
+
+    // Read back with the mcap crate: the topics, schemas and encodings, the predictions' points.
+    let log = read_log(&out);
+    for (topic, schema) in [
+        (OBJECTS_TOPIC, OBJECTS_SCHEMA),
+        (COOP_TOPIC, COOP_SCHEMA),
+        (MAP_TOPIC, MAP_SCHEMA),
+        (PREDICTIONS_TOPIC, PREDICTIONS_SCHEMA),
+        (SCENE_TOPIC, SCENE_SCHEMA),
+    ] {
+        let m = log
+            .iter()
+            .find(|m| m.0 == topic)
+            .unwrap_or_else(|| panic!("{topic}"));
+        assert_eq!(
+            (m.1.as_str(), m.2.as_str(), m.3.as_str()),
+            (schema, "jsonschema", "json")
+        );
+    }
+    let scene_schema = log.iter().find(|m| m.0 == SCENE_TOPIC).unwrap();
+    assert_eq!(scene_schema.1, "foxglove.SceneUpdate");
+    let first_pred: serde_json::Value =
+        serde_json::from_slice(&log.iter().find(|m| m.0 == PREDICTIONS_TOPIC).unwrap().4).unwrap();
+    let mode0 = &first_pred["actors"][0]["modes"][0];
+    let x29 = mode0["points"][29]["x"].as_f64().unwrap();
+    assert!((x29 - got.traj_city[58]).abs() < 1e-9);
+    assert_eq!(first_pred["aoi"], first.aoi);
+    assert_eq!(log.iter().filter(|m| m.0 == OBJECTS_TOPIC).count(), 50);
+}
+
+/// A log of `messages` (topic, schema, JSON text) at 0.1 s steps.
+fn write_log(path: &Path, messages: &[(&str, SchemaSpec, String, u64)]) {
+    let mut w = LogWriter::create(path).unwrap();
+    for (topic, schema, text, t) in messages {
+        w.write(topic, schema, "json", *t, *t, text.as_bytes())
+            .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+fn objects_text(t: u64, ids: &[&str]) -> String {
+    let objects: Vec<String> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| {
+            let kind = if k == 0 { "AGENT" } else { "OTHERS" };
+            format!(
+                r#"{{"id": "{id}", "type": "{kind}", "x": {}, "y": 1200.0}}"#,
+                2500.0 + t as f64 * 1e-9
+            )
+        })
+        .collect();
+    format!(
+        r#"{{"timestamp": {{"sec": {}, "nsec": {}}}, "frame_id": "map", "objects": [{}]}}"#,
+        t / 1_000_000_000,
+        t % 1_000_000_000,
+        objects.join(", ")
+    )
+}
+
+#[test]
+fn bad_logs_name_the_problem_and_the_position() {
+    let (scenes, maps) = fixtures();
+    let tmp = tempfile::tempdir().unwrap();
+    let model = model();
+    let run = |input: &Path, maps: &Path| {
+        let out = tmp.path().join("out.mcap");
+        let r = predict_log(input, &model, maps, &out, |_, _| {}, |_| {});
+        if r.is_err() {
+            assert!(
+                !out.exists(),
+                "a failed pass leaves nothing under the target name"
+            );
+        }
+        r
+    };
+    // Truncated.
+    let drive = tmp.path().join("drive.mcap");
+    convert(
+        &[scenes.join("1.csv")],
+        &MapDir::open(&maps).unwrap(),
+        &CoopSource::Simulated(sampling()),
+        &drive,
+        |_| {},
+    )
+    .unwrap();
+    let bytes = std::fs::read(&drive).unwrap();
+    let cut = tmp.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let err = run(&cut, &maps).unwrap_err().to_string();
+    assert!(err.contains("cut.mcap") && err.contains("MCAP"), "{err}");
+
+    let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
+    let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
+    let coop = SchemaSpec::json(COOP_SCHEMA, &coop_schema());
+    let map_msg = r#"{"city": "MIA", "map_file": "pruned_argoverse_MIA_10316_vector_map.xml"}"#;
+    let t0 = 1_000_000_000_000u64;
+    // A known topic with a message that does not match its schema.
+    let bad = tmp.path().join("bad.mcap");
+    write_log(
+        &bad,
+        &[
+            (MAP_TOPIC, map.clone(), map_msg.into(), t0),
+            (
+                OBJECTS_TOPIC,
+                objects.clone(),
+                r#"{"objects": 3}"#.into(),
+                t0,
+            ),
+        ],
+    );
+    let err = run(&bad, &maps).unwrap_err().to_string();
+    assert!(
+        err.contains("topic /cooptraj/objects at log time 1000000000000 ns"),
+        "{err}"
+    );
+    assert!(err.contains("does not match its schema"), "{err}");
+    // A missing map.
+    let nomap = tmp.path().join("nomap.mcap");
+    write_log(
+        &nomap,
+        &[(
+            MAP_TOPIC,
+            map.clone(),
+            r#"{"city": "MIA", "map_file": "pruned_argoverse_MIA_99999_vector_map.xml"}"#.into(),
+            t0,
+        )],
+    );
+    let err = run(&nomap, &maps).unwrap_err().to_string();
+    assert!(
+        err.contains("99999") && err.contains("not found") && err.contains("/cooptraj/map"),
+        "{err}"
+    );
+    // A cooperative message from an unknown track.
+    let ghost = tmp.path().join("ghost.mcap");
+    write_log(
+        &ghost,
+        &[
+            (MAP_TOPIC, map.clone(), map_msg.into(), t0),
+            (OBJECTS_TOPIC, objects.clone(), objects_text(t0, &["a", "b"]), t0),
+            (
+                COOP_TOPIC,
+                coop.clone(),
+                r#"{"timestamp": {"sec": 1000, "nsec": 0}, "frame_id": "map", "id": "ghost", "kind": "path", "points": [{"x": 1, "y": 2}]}"#.into(),
+                t0,
+            ),
+        ],
+    );
+    let err = run(&ghost, &maps).unwrap_err().to_string();
+    assert!(
+        err.contains("unknown track") && err.contains("ghost") && err.contains("/cooptraj/coop"),
+        "{err}"
+    );
+    // Unknown topics: skipped (copied unread) with one warning each.
+    let other = tmp.path().join("other.mcap");
+    let any = SchemaSpec::json("x.Any", "{}");
+    write_log(
+        &other,
+        &[
+            ("/camera", any.clone(), "{}".into(), t0),
+            ("/camera", any.clone(), "{}".into(), t0 + 1),
+            ("/lidar", any, "{}".into(), t0 + 2),
+        ],
+    );
+    let r = run(&other, &maps).unwrap();
+    assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
+    assert_eq!(read_log(&r.path).len(), 3, "copied");
+}

@@ -1,0 +1,66 @@
+//! `cooptraj mcap convert` and `cooptraj mcap predict` (crate `mcap-io`): progress bars and the
+//! printed summary.
+
+use std::path::{Path, PathBuf};
+
+use graph_build::coop::source::CoopSource;
+use graph_build::MapDir;
+use infer::Model;
+
+use crate::CliError;
+
+pub fn convert(
+    files: &[PathBuf],
+    maps: &Path,
+    coop: &CoopSource,
+    out: &Path,
+) -> Result<(), CliError> {
+    let maps = MapDir::open(maps)?;
+    let bar = crate::progress_bar(files.len(), "convert");
+    let report = mcap_io::convert::convert(files, &maps, coop, out, |_| bar.inc(1))?;
+    bar.finish_and_clear();
+    println!(
+        "wrote {} ({} scenes, {} messages)",
+        report.path.display(),
+        report.scenes,
+        report.messages
+    );
+    Ok(())
+}
+
+pub fn predict(input: &Path, weights: &Path, maps: &Path, out: &Path) -> Result<(), CliError> {
+    let model = Model::load(weights).map_err(|source| CliError::Weights {
+        path: weights.to_path_buf(),
+        source,
+    })?;
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(
+            "predict [{bar:30}] {pos} messages ({elapsed}, {msg})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let mut steps = 0;
+    let report = mcap_io::predict_log::predict_log(
+        input,
+        &model,
+        maps,
+        out,
+        |n, _| bar.set_position(n as u64),
+        |_| {
+            steps += 1;
+            bar.set_message(format!("{steps} steps predicted"));
+        },
+    )?;
+    bar.finish_and_clear();
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "wrote {}: {} steps predicted from {} messages",
+        report.path.display(),
+        report.predictions,
+        report.messages
+    );
+    Ok(())
+}
