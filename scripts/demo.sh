@@ -21,9 +21,14 @@ echo "   (the bundled weights never saw real scenes: expect larger errors than a
     --maps tests/fixtures/argoverse1/map_files --theta-gt 1 --theta-type 0.5 \
     --out demo/predictions --plot demo/2645.png
 
+echo "== the same real scene as an MCAP drive log, predicted step by step (open demo/predicted.mcap in Foxglove) =="
+"$bin" mcap convert tests/fixtures/argoverse1/forecasting/2645.csv \
+    --maps tests/fixtures/argoverse1/map_files --theta-gt 1 --theta-type 0.5 -o demo/drive.mcap
+"$bin" mcap predict demo/drive.mcap --maps tests/fixtures/argoverse1/map_files -o demo/predicted.mcap
+
 echo "== the graphs of the bundled real scenes, and how fast they build =="
 "$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
     --mode train --seed 0 --out demo/graphs
 "$bin" graph tests/fixtures/argoverse1/forecasting --maps tests/fixtures/argoverse1/map_files \
     --mode train --time
-echo "plots: demo/plots/*.png and demo/2645.png; predictions: demo/predictions/*.json, *.npz"
+echo "plots: demo/plots/*.png and demo/2645.png; predictions: demo/predictions/*.json, *.npz; Foxglove: demo/predicted.mcap"

@@ -274,3 +274,105 @@ fn bad_logs_name_the_problem_and_the_position() {
     assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
     assert_eq!(read_log(&r.path).len(), 3, "copied");
 }
+
+#[test]
+fn an_inline_map_predicts_as_the_same_map_in_a_file() {
+    use graph_build::argoverse1::map_xml::write_map;
+    use graph_build::map::{LaneRecord, TurnDirection};
+    // Two lanes in a row along x, and their left neighbour pair, 200 m each.
+    let lane =
+        |id: u64, y: f64, x0: f64, pre: Vec<u64>, suc: Vec<u64>, left: Option<u64>| LaneRecord {
+            id,
+            centerline_m: (0..=20).map(|k| [x0 + 10.0 * k as f64, y]).collect(),
+            turn: TurnDirection::None,
+            has_traffic_control: false,
+            is_intersection: false,
+            left,
+            right: None,
+            predecessors: pre,
+            successors: suc,
+        };
+    let lanes = vec![
+        lane(1, 0.0, 0.0, vec![], vec![2], Some(3)),
+        lane(2, 0.0, 200.0, vec![1], vec![], Some(4)),
+        lane(3, 3.5, 0.0, vec![], vec![4], None),
+        lane(4, 3.5, 200.0, vec![3], vec![], None),
+    ];
+    let tmp = tempfile::tempdir().unwrap();
+    let maps = tmp.path().join("maps");
+    std::fs::create_dir(&maps).unwrap();
+    std::fs::write(
+        maps.join("pruned_argoverse_SYN_1_vector_map.xml"),
+        write_map(&lanes),
+    )
+    .unwrap();
+    let inline: Vec<String> = lanes
+        .iter()
+        .map(|l| {
+            let c: Vec<String> = l
+                .centerline_m
+                .iter()
+                .map(|p| format!("[{}, {}]", p[0], p[1]))
+                .collect();
+            format!(
+                r#"{{"id": {}, "centerline": [{}], "predecessors": {:?}, "successors": {:?}{}}}"#,
+                l.id,
+                c.join(", "),
+                l.predecessors,
+                l.successors,
+                l.left
+                    .map_or(String::new(), |n| format!(r#", "left_neighbor": {n}"#))
+            )
+        })
+        .collect();
+    let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
+    let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
+    let t0 = 2_000_000_000_000u64;
+    let steps = |map_text: String| {
+        let mut m = vec![(MAP_TOPIC, map.clone(), map_text, t0)];
+        for k in 0..25u64 {
+            let t = t0 + k * 100_000_000;
+            let x = 50.0 + k as f64; // 10 m/s along lane 1
+            let text = format!(
+                r#"{{"timestamp": {{"sec": {}, "nsec": {}}}, "frame_id": "map", "objects": [
+                    {{"id": "a", "type": "AGENT", "x": {x}, "y": 0.2}},
+                    {{"id": "b", "type": "OTHERS", "x": {}, "y": 3.4}}]}}"#,
+                t / 1_000_000_000,
+                t % 1_000_000_000,
+                x + 12.0
+            );
+            m.push((OBJECTS_TOPIC, objects.clone(), text, t));
+        }
+        m
+    };
+    let model = model();
+    let mut results = Vec::new();
+    for (name, text) in [
+        (
+            "file",
+            r#"{"city": "SYN", "map_file": "pruned_argoverse_SYN_1_vector_map.xml"}"#.to_string(),
+        ),
+        (
+            "inline",
+            format!(r#"{{"city": "SYN", "lanes": [{}]}}"#, inline.join(", ")),
+        ),
+    ] {
+        let input = tmp.path().join(format!("{name}.mcap"));
+        write_log(&input, &steps(text));
+        let mut got = Vec::new();
+        let out = tmp.path().join(format!("{name}-out.mcap"));
+        let r = predict_log(
+            &input,
+            &model,
+            &maps,
+            &out,
+            |_, _| {},
+            |s| got.push(s.prediction.clone()),
+        )
+        .unwrap();
+        assert_eq!(r.predictions, 6, "steps 19..24");
+        assert!(got.iter().all(|p| p.actors == 2));
+        results.push(got);
+    }
+    assert_eq!(results[0], results[1]);
+}
