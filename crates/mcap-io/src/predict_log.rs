@@ -323,7 +323,16 @@ impl Pass<'_> {
             now,
             &predictions_json(&step),
         )?;
-        let update = scene_update(&step.graph, &step.prediction, time);
+        let frame = graph_build::normalize(&scene)
+            .map_err(|e| Error::Build {
+                path: self.input.clone(),
+                position: Some(position.clone()),
+                source: Box::new(e),
+            })?
+            .frame;
+        let crop = map.crop(&frame);
+        let lanes: Vec<&[[f64; 2]]> = crop.iter().map(|&l| map.centerline(l as usize)).collect();
+        let update = scene_update(&step.graph, &step.prediction, &lanes, time);
         self.out
             .write_json(SCENE_TOPIC, &scene_schema, now, &update)?;
         self.report.predictions += 1;

@@ -1,5 +1,5 @@
 //! The `foxglove.SceneUpdate` of one predicted time step, city frame (`frame_id` `map`): the
-//! lanes of the graph as one line list, the actors as cubes, the cooperative paths as line strips
+//! lanes of the graph's crop as line strips (one per lane centerline), the actors as cubes, the cooperative paths as line strips
 //! and trajectory points as spheres, and one line strip per predicted mode with opacity by
 //! probability. Entities replace the previous step's (same ids).
 
@@ -42,8 +42,14 @@ fn to_city(graph: &SceneGraph, p: [f32; 2]) -> [f64; 2] {
     ]
 }
 
-/// The SceneUpdate of `graph` and its prediction at `time`.
-pub fn scene_update(graph: &SceneGraph, pred: &Prediction, time: Time) -> Value {
+/// The SceneUpdate of `graph` and its prediction at `time`; `lanes` are the centerlines of the
+/// graph's lanes, city frame.
+pub fn scene_update(
+    graph: &SceneGraph,
+    pred: &Prediction,
+    lanes: &[&[[f64; 2]]],
+    time: Time,
+) -> Value {
     let entity = |id: &str, fields: Value| {
         let mut e = json!({
             "timestamp": time, "frame_id": "map", "id": id,
@@ -57,22 +63,15 @@ pub fn scene_update(graph: &SceneGraph, pred: &Prediction, time: Time) -> Value 
         e
     };
     let mut entities = Vec::new();
-    // Lanes: each lane node's segment, as one line list.
-    let lanes: Vec<Value> = graph
-        .lanes
-        .ctr
+    // Lanes: a line strip per centerline.
+    let strips: Vec<Value> = lanes
         .iter()
-        .zip(&graph.lanes.vec)
-        .flat_map(|(c, v)| {
-            let a = [c[0] - v[0] / 2.0, c[1] - v[1] / 2.0];
-            let b = [c[0] + v[0] / 2.0, c[1] + v[1] / 2.0];
-            [point(to_city(graph, a)), point(to_city(graph, b))]
+        .map(|c| {
+            let points = c.iter().map(|&p| point(p)).collect();
+            line(0, points, 0.3, color(0.6, 0.62, 0.66, 1.0))
         })
         .collect();
-    entities.push(entity(
-        "lanes",
-        json!({"lines": [line(2, lanes, 0.3, color(0.6, 0.62, 0.66, 1.0))]}),
-    ));
+    entities.push(entity("lanes", json!({"lines": strips})));
     // Actors: cubes heading along their last displacement; the AOI orange.
     let cubes: Vec<Value> = (0..graph.actors.pos.len())
         .map(|a| {
