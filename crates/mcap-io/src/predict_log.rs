@@ -104,7 +104,10 @@ pub fn predict_log(
         path: input.to_path_buf(),
         source,
     })?;
-    let stream = mcap::MessageStream::new(&map).map_err(|e| mcap_error(input, e))?;
+    check_records(input, &map)?;
+    let stream =
+        mcap::MessageStream::new_with_options(&map, mcap::read::Options::ValidateChunkCrcs.into())
+            .map_err(|e| mcap_error(input, e))?;
     let mut pass = Pass {
         input: input.to_path_buf(),
         maps: maps.to_path_buf(),
@@ -441,6 +444,66 @@ fn predictions_json(step: &StepPrediction) -> serde_json::Value {
         })
         .collect();
     json!({"timestamp": step.time, "frame_id": "map", "aoi": step.aoi, "actors": actors})
+}
+
+/// The largest decompressed size a chunk may declare: 1000 times its compressed size plus 1 MiB,
+/// and at most 4 GiB. A corrupt header would otherwise make the decoder allocate what it claims.
+fn chunk_size_limit(compressed: usize) -> u64 {
+    (compressed as u64)
+        .saturating_mul(1000)
+        .saturating_add(1 << 20)
+        .min(1 << 32)
+}
+
+/// Scans the log's records once before streaming them: every record's length within the file,
+/// every chunk of a known compression and a plausible declared size, its records framed within
+/// its decompressed bytes. What this rejects, the message stream would fail on, or abort the
+/// process allocating for (the `mcap` crate sizes buffers by the lengths it reads; found by
+/// `tests/round_trip.rs`'s damaged logs).
+fn check_records(path: &Path, buf: &[u8]) -> Result<()> {
+    let reader = mcap::read::LinearReader::new(buf).map_err(|e| mcap_error(path, e))?;
+    for (i, record) in reader.enumerate() {
+        let record = record.map_err(|e| Error::Mcap {
+            path: path.to_path_buf(),
+            detail: format!("record {i}: {e}"),
+        })?;
+        if let mcap::records::Record::Chunk { header, data } = record {
+            let known = matches!(header.compression.as_str(), "" | "zstd");
+            let limit = chunk_size_limit(data.len());
+            let corrupt = |detail: String| Error::Mcap {
+                path: path.to_path_buf(),
+                detail: format!("record {i}: a chunk {detail} (corrupt)"),
+            };
+            if !known || header.uncompressed_size > limit {
+                return Err(corrupt(format!(
+                    "of {} compressed bytes ({:?}) declares {} bytes uncompressed (at most {limit} \
+                     read)",
+                    data.len(),
+                    header.compression,
+                    header.uncompressed_size
+                )));
+            }
+            // Its records, framed within the decompressed bytes.
+            {
+                let plain = match header.compression.as_str() {
+                    "zstd" => zstd::bulk::decompress(&data, header.uncompressed_size as usize)
+                        .map_err(|e| corrupt(format!("does not decompress: {e}")))?,
+                    _ => data.to_vec(),
+                };
+                if plain.len() as u64 != header.uncompressed_size {
+                    return Err(corrupt(format!(
+                        "holds {} bytes, its header says {}",
+                        plain.len(),
+                        header.uncompressed_size
+                    )));
+                }
+                for inner in mcap::read::LinearReader::sans_magic(&plain) {
+                    inner.map_err(|e| corrupt(format!("holds a bad record: {e}")))?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn parse<T: serde::de::DeserializeOwned>(data: &[u8]) -> std::result::Result<T, String> {

@@ -376,3 +376,49 @@ fn an_inline_map_predicts_as_the_same_map_in_a_file() {
     }
     assert_eq!(results[0], results[1]);
 }
+
+#[test]
+fn damaged_logs_are_errors_never_panics() {
+    let (scenes, maps) = fixtures();
+    let tmp = tempfile::tempdir().unwrap();
+    let drive = tmp.path().join("drive.mcap");
+    convert(
+        &[scenes.join("3861.csv")],
+        &MapDir::open(&maps).unwrap(),
+        &CoopSource::Simulated(sampling()),
+        &drive,
+        |_| {},
+    )
+    .unwrap();
+    let bytes = std::fs::read(&drive).unwrap();
+    let model = model();
+    let damaged = tmp.path().join("damaged.mcap");
+    let out = tmp.path().join("out.mcap");
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for trial in 0..40 {
+        let mut b = bytes.clone();
+        if trial % 2 == 0 {
+            b.truncate((next() % bytes.len() as u64) as usize);
+        } else {
+            for _ in 0..8 {
+                let i = (next() % b.len() as u64) as usize;
+                b[i] ^= 1 << (next() % 8);
+            }
+        }
+        std::fs::write(&damaged, &b).unwrap();
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            predict_log(&damaged, &model, &maps, &out, |_, _| {}, |_| {})
+        }));
+        let r = result.unwrap_or_else(|_| panic!("trial {trial} panicked"));
+        if let Err(e) = r {
+            assert!(e.to_string().contains("damaged.mcap"), "{e}");
+            assert!(!out.exists());
+        }
+    }
+}
