@@ -32,6 +32,20 @@ enum ModeArg {
     Train,
 }
 
+/// Given cooperative messages, or how to simulate them (evaluation rules: the AOI only by
+/// --theta-aoi).
+#[derive(clap::Args)]
+struct CoopChoice {
+    /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
+    #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
+    coop: Option<PathBuf>,
+    #[command(flatten)]
+    simulated: CoopArgs,
+    /// Seed of the simulated draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
 /// How cooperative information is simulated from a scene's future (SPEC section 2).
 #[derive(clap::Args)]
 struct CoopArgs {
@@ -119,15 +133,8 @@ enum Command {
         /// trained on the synthetic data set (models/small-synth-v2).
         #[arg(long)]
         weights: Option<PathBuf>,
-        /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
-        #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
-        coop: Option<PathBuf>,
-        /// Simulated cooperative information (evaluation rules: the AOI only by --theta-aoi).
         #[command(flatten)]
-        simulated: CoopArgs,
-        /// Seed of the simulated draws.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
+        coop: CoopChoice,
         /// Output folder for `<scene>.json` and `<scene>.npz`.
         #[arg(long, default_value = "predictions")]
         out: PathBuf,
@@ -168,15 +175,8 @@ enum McapCommand {
         /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
         #[arg(long)]
         maps: PathBuf,
-        /// Cooperative messages of one scene (docs/coop-format.md) instead of simulating them.
-        #[arg(long, conflicts_with_all = ["theta_gt", "theta_type", "theta_aoi", "beta"])]
-        coop: Option<PathBuf>,
-        /// Simulated cooperative information (evaluation rules: the AOI only by --theta-aoi).
         #[command(flatten)]
-        simulated: CoopArgs,
-        /// Seed of the simulated draws.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
+        coop: CoopChoice,
         /// The log to write (.mcap).
         #[arg(short, long)]
         out: PathBuf,
@@ -199,12 +199,13 @@ enum McapCommand {
 }
 
 /// The cooperative information `--coop FILE` or the simulation options describe.
-fn coop_source(
-    coop: Option<PathBuf>,
-    simulated: &CoopArgs,
-    seed: u64,
-) -> Result<graph_build::coop::source::CoopSource, CliError> {
+fn coop_source(choice: CoopChoice) -> Result<graph_build::coop::source::CoopSource, CliError> {
     use graph_build::coop::source::CoopSource;
+    let CoopChoice {
+        coop,
+        simulated,
+        seed,
+    } = choice;
     Ok(match coop {
         Some(file) => CoopSource::Given(graph_build::coop::messages::CoopMessages::read(&file)?),
         None => {
@@ -250,11 +251,9 @@ fn main() -> ExitCode {
                 input,
                 maps,
                 coop,
-                simulated,
-                seed,
                 out,
             } => (|| {
-                let coop = coop_source(coop, &simulated, seed)?;
+                let coop = coop_source(coop)?;
                 let files = scene_files(std::slice::from_ref(&input))?;
                 mcap_cmd::convert(&files, &maps, &coop, &out)
             })(),
@@ -275,13 +274,11 @@ fn main() -> ExitCode {
             maps,
             weights,
             coop,
-            simulated,
-            seed,
             out,
             plot,
             threads,
         } => (|| {
-            let coop = coop_source(coop, &simulated, seed)?;
+            let coop = coop_source(coop)?;
             let files = scene_files(std::slice::from_ref(&input))?;
             predict::run(&predict::PredictArgs {
                 files,

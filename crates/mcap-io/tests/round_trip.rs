@@ -42,6 +42,21 @@ fn sampling() -> Sampling {
     }
 }
 
+/// `scene` converted with [`sampling`] into `dir/drive.mcap`.
+fn converted(scene: &Path, maps: &Path, dir: &Path) -> PathBuf {
+    let drive = dir.join("drive.mcap");
+    let coop = CoopSource::Simulated(sampling());
+    convert(
+        &[scene.to_path_buf()],
+        &MapDir::open(maps).unwrap(),
+        &coop,
+        &drive,
+        |_| {},
+    )
+    .unwrap();
+    drive
+}
+
 /// Every message of a log: topic, schema name, schema encoding, message encoding, data.
 fn read_log(path: &Path) -> Vec<(String, String, String, String, Vec<u8>)> {
     let bytes = std::fs::read(path).unwrap();
@@ -183,15 +198,7 @@ fn bad_logs_name_the_problem_and_the_position() {
         r
     };
     // Truncated.
-    let drive = tmp.path().join("drive.mcap");
-    convert(
-        &[scenes.join("1.csv")],
-        &MapDir::open(&maps).unwrap(),
-        &CoopSource::Simulated(sampling()),
-        &drive,
-        |_| {},
-    )
-    .unwrap();
+    let drive = converted(&scenes.join("1.csv"), &maps, tmp.path());
     let bytes = std::fs::read(&drive).unwrap();
     let cut = tmp.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
@@ -381,15 +388,7 @@ fn an_inline_map_predicts_as_the_same_map_in_a_file() {
 fn damaged_logs_are_errors_never_panics() {
     let (scenes, maps) = fixtures();
     let tmp = tempfile::tempdir().unwrap();
-    let drive = tmp.path().join("drive.mcap");
-    convert(
-        &[scenes.join("3861.csv")],
-        &MapDir::open(&maps).unwrap(),
-        &CoopSource::Simulated(sampling()),
-        &drive,
-        |_| {},
-    )
-    .unwrap();
+    let drive = converted(&scenes.join("3861.csv"), &maps, tmp.path());
     let bytes = std::fs::read(&drive).unwrap();
     let model = model();
     let damaged = tmp.path().join("damaged.mcap");
