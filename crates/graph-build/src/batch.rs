@@ -37,8 +37,8 @@ fn current_pool(threads: usize) -> Option<Arc<ThreadPool>> {
 }
 
 /// Runs `f` on a rayon pool of `threads` threads owned by this module (made on first use, never
-/// rayon's global pool).
-fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Result<R> {
+/// rayon's global pool): rayon work `f` starts (for example faer's parallel matmuls) runs on it.
+pub fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Result<R> {
     let pool = match current_pool(threads) {
         Some(pool) => pool,
         None => {

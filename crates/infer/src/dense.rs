@@ -8,6 +8,26 @@ use crate::error::{Error, Result};
 use crate::export::Export;
 use crate::weights::Weights;
 
+thread_local! {
+    /// How this thread's matmuls split: `Par::Seq` unless a caller chose otherwise with
+    /// [`with_matmul_par`].
+    static MATMUL_PAR: std::cell::Cell<Par> = const { std::cell::Cell::new(Par::Seq) };
+}
+
+/// The parallelism of this thread's matmuls.
+pub(crate) fn matmul_par() -> Par {
+    MATMUL_PAR.with(|p| p.get())
+}
+
+/// Runs `f` with this thread's matmuls split as `par` (each output block by one thread: the
+/// same sums as `Par::Seq`), restoring the previous setting after.
+pub(crate) fn with_matmul_par<R>(par: Par, f: impl FnOnce() -> R) -> R {
+    let old = MATMUL_PAR.with(|p| p.replace(par));
+    let result = f();
+    MATMUL_PAR.with(|p| p.set(old));
+    result
+}
+
 /// GroupNorm epsilon (SPEC 4).
 pub const GN_EPS: f32 = 1e-5;
 
@@ -108,7 +128,7 @@ impl Linear {
             MatRef::from_row_major_slice(x, rows, self.n_in),
             MatRef::from_row_major_slice(&self.weight, self.n_out, self.n_in).transpose(),
             1.0,
-            Par::Seq,
+            matmul_par(),
         );
         if let Some(b) = &self.bias {
             for row in out.chunks_exact_mut(self.n_out) {

@@ -142,8 +142,9 @@ impl Model {
         })
     }
 
-    /// The number of threads [`Model::predict_batch`] spreads the scenes of a batch over (at least
-    /// 1; each scene runs on one thread, so results do not depend on it).
+    /// The number of threads (at least 1): [`Model::predict_batch`] spreads the scenes of a batch
+    /// over them (each scene on one thread), [`Model::predict`] splits one scene's matmuls over
+    /// them; results do not depend on it.
     pub fn with_threads(mut self, threads: usize) -> Self {
         self.threads = threads.max(1);
         self
@@ -154,8 +155,23 @@ impl Model {
         self.threads
     }
 
-    /// Predicts every actor of `graph` (validated first; errors name the array at fault).
+    /// Predicts every actor of `graph` (validated first; errors name the array at fault). With
+    /// [`Model::threads`] above 1 the matmuls split over that many threads of the graph
+    /// builder's pool (each output block on one thread: the same sums, the same bits as on one
+    /// thread), which cuts one scene's latency.
     pub fn predict(&self, graph: &SceneGraph) -> Result<Prediction> {
+        if self.threads <= 1 {
+            return self.predict_one_thread(graph);
+        }
+        let threads = self.threads;
+        let par = faer::Par::rayon(threads);
+        graph_build::batch::in_pool(threads, || {
+            crate::dense::with_matmul_par(par, || self.predict_one_thread(graph))
+        })?
+    }
+
+    /// [`Model::predict`] on this thread, matmuls unsplit.
+    fn predict_one_thread(&self, graph: &SceneGraph) -> Result<Prediction> {
         let mut ws = self.take_workspace();
         let out = self.predict_with(graph, &mut ws);
         self.workspaces
@@ -176,9 +192,14 @@ impl Model {
     /// [`Model::predict`] of each graph, spread over [`Model::threads`] threads.
     pub fn predict_graphs(&self, graphs: &[SceneGraph]) -> Result<Vec<Prediction>> {
         // Each job's own error travels inside its result; the first failing scene in order wins.
-        run_indexed(graphs.len(), self.threads, |i| Ok(self.predict(&graphs[i])))?
-            .into_iter()
-            .collect()
+        if graphs.len() == 1 {
+            return Ok(vec![self.predict(&graphs[0])?]);
+        }
+        run_indexed(graphs.len(), self.threads, |i| {
+            Ok(self.predict_one_thread(&graphs[i]))
+        })?
+        .into_iter()
+        .collect()
     }
 
     /// [`Model::predict`] with caller-owned buffers.

@@ -3,7 +3,7 @@
 //! GroupNorm(1, C) over C x 50 jointly and ReLU; the third adds its input before the ReLU.
 
 use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{Accum, MatMut, MatRef};
 
 use crate::error::{Error, Result};
 use crate::export::Export;
@@ -148,7 +148,7 @@ impl Tcn {
                 MatRef::from_row_major_slice(&l.weight, l.c_out, l.c_in * 3),
                 MatRef::from_row_major_slice(cols, l.c_in * 3, STEPS),
                 1.0,
-                Par::Seq,
+                crate::dense::matmul_par(),
             );
             group_norm(b, l.c_out, &l.norm_weight, &l.norm_bias);
             if i == 2 {

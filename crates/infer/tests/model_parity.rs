@@ -202,3 +202,32 @@ fn bad_graphs_are_named_errors() {
     let err = model.predict(&bad).unwrap_err().to_string();
     assert!(err.contains("dilation levels"), "{err}");
 }
+
+#[test]
+fn splitting_a_scenes_matmuls_over_threads_gives_the_same_bits() {
+    use infer::architecture::Architecture;
+    use infer::export::Export;
+    use infer::write_export::{random_tensors, write_export};
+    let fixture = Fixture::load();
+    let (st, meta) = fixture.parts();
+    let g = case_graph(&st, &meta, "mixed");
+    // Wide enough that faer splits the products (d = 128, head 1024).
+    let arch = Architecture {
+        d: 128,
+        heads: 4,
+        head_dim: 32,
+        head_width: 1024,
+        ..Export::open(format!("{FIXTURES}/tiny"))
+            .unwrap()
+            .architecture
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    write_export(tmp.path(), &arch, &random_tensors(&arch, 5)).unwrap();
+    let one = Model::load(tmp.path()).unwrap().predict(&g).unwrap();
+    let two = Model::load(tmp.path())
+        .unwrap()
+        .with_threads(2)
+        .predict(&g)
+        .unwrap();
+    assert_eq!(one, two);
+}

@@ -32,8 +32,8 @@ class Engine:
     by the Rust engine: weights memory-mapped and checked tensor by tensor against the
     architecture, so a bad file raises :class:`~cooptraj.errors.WeightsError` naming the tensor.
 
-    ``threads`` (at least 1) spreads the scenes of a batch over a thread pool; each scene runs on
-    one thread, so the result does not depend on it. :meth:`predict` equals
+    ``threads`` (at least 1) spreads the scenes of a batch over a thread pool (a scene per
+    thread), or splits a single graph's matmuls over it; the result does not depend on it. :meth:`predict` equals
     ``cooptraj.load_model(path)(batch)`` within 1e-4 relative (``tests/test_engine.py``)."""
 
     def __init__(self, path: Union[str, "os.PathLike[str]"], threads: int = 1) -> None:
