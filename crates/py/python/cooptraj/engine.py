@@ -33,8 +33,9 @@ class Engine:
     architecture, so a bad file raises :class:`~cooptraj.errors.WeightsError` naming the tensor.
 
     ``threads`` (at least 1) spreads the scenes of a batch over a thread pool (a scene per
-    thread), or splits a single graph's matmuls over it; the result does not depend on it. :meth:`predict` equals
-    ``cooptraj.load_model(path)(batch)`` within 1e-4 relative (``tests/test_engine.py``)."""
+    thread), or splits a single graph's matmuls over it; the result does not depend on it.
+    :meth:`predict` equals ``cooptraj.load_model(path)(batch)`` within 1e-4 relative
+    (``tests/test_engine.py``)."""
 
     def __init__(self, path: Union[str, "os.PathLike[str]"], threads: int = 1) -> None:
         self._native = _native.Engine(os.fspath(path), int(threads))
