@@ -62,17 +62,9 @@ impl Prediction {
                 ),
             ));
         }
-        // city = R^T local + origin, since local = R (city - origin).
-        let (r, o) = (graph.rotation, graph.origin);
         let traj_city = traj
             .chunks_exact(2)
-            .flat_map(|p| {
-                let (x, y) = (p[0] as f64, p[1] as f64);
-                [
-                    r[0][0] as f64 * x + r[1][0] as f64 * y + o[0] as f64,
-                    r[0][1] as f64 * x + r[1][1] as f64 * y + o[1] as f64,
-                ]
-            })
+            .flat_map(|p| graph.local_to_city([p[0] as f64, p[1] as f64]))
             .collect();
         Ok(Prediction {
             actors,

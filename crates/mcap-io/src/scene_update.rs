@@ -34,12 +34,7 @@ fn line(kind: u8, points: Vec<Value>, thickness: f64, c: Value) -> Value {
 
 /// The local-frame point `p` of `graph` in the city frame.
 fn to_city(graph: &SceneGraph, p: [f32; 2]) -> [f64; 2] {
-    let (r, o) = (graph.rotation, graph.origin);
-    let (x, y) = (p[0] as f64, p[1] as f64);
-    [
-        r[0][0] as f64 * x + r[1][0] as f64 * y + o[0] as f64,
-        r[0][1] as f64 * x + r[1][1] as f64 * y + o[1] as f64,
-    ]
+    graph.local_to_city([p[0] as f64, p[1] as f64])
 }
 
 /// The SceneUpdate of `graph` and its prediction at `time`; `lanes` are the centerlines of the

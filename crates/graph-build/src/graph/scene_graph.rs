@@ -102,6 +102,16 @@ pub struct SceneGraph {
 }
 
 impl SceneGraph {
+    /// A local-frame point in the city frame, metres: `R^T p + origin` (local = R (city -
+    /// origin)), in f64.
+    pub fn local_to_city(&self, p: [f64; 2]) -> [f64; 2] {
+        let (r, o) = (self.rotation, self.origin);
+        [
+            r[0][0] as f64 * p[0] + r[1][0] as f64 * p[1] + o[0] as f64,
+            r[0][1] as f64 * p[0] + r[1][1] as f64 * p[1] + o[1] as f64,
+        ]
+    }
+
     /// Node counts.
     pub fn counts(&self) -> NodeCounts {
         NodeCounts {
