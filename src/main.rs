@@ -1,6 +1,7 @@
 //! `cooptraj`: the command-line tool. Each subcommand parses its arguments, calls the libraries
 //! and prints or writes the result; no logic lives here (`predict` in [`predict`]).
 
+mod bundled_weights;
 mod mcap_cmd;
 mod predict;
 
@@ -10,6 +11,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use graph_build::argoverse1::csv::read_scene;
+use graph_build::batch::resolve_threads;
 use graph_build::coop::sample::{CoopConfig, Mode};
 use graph_build::dataset::{build_file, list_scenes};
 use graph_build::npz::write_npz;
@@ -116,9 +118,9 @@ enum Command {
         /// loads the maps).
         #[arg(long)]
         time: bool,
-        /// Worker threads for a folder (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads for a folder, 0..=1024 (0: all cores; capped at the cores).
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: i64,
     },
     /// Predict every actor of a scene (or of every scene in a folder) with the Rust engine; print
     /// the AOI's minADE / minFDE at K=1 and K=6 with and without the cooperative information,
@@ -129,8 +131,9 @@ enum Command {
         /// Folder holding `pruned_argoverse_<CITY>_<ID>_vector_map.xml` files.
         #[arg(long)]
         maps: PathBuf,
-        /// Export folder (model.json + model.safetensors); default: the bundled small network
-        /// trained on the synthetic data set (models/small-synth-v2).
+        /// Export folder (model.json + model.safetensors); default: $COOPTRAJ_WEIGHTS, else the
+        /// bundled small network trained on synthetic scenes only (models/small-synth-v2,
+        /// compiled into this binary).
         #[arg(long)]
         weights: Option<PathBuf>,
         #[command(flatten)]
@@ -141,9 +144,9 @@ enum Command {
         /// Plot: FILE.png or FILE.svg for one scene; a folder (one `<scene>.png` each) for several.
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Threads, 0..=1024 (0: all cores; capped at the cores).
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: i64,
     },
     /// Drive logs as MCAP (docs/mcap.md): convert Argoverse scenes, or predict a log.
     Mcap {
@@ -186,7 +189,8 @@ enum McapCommand {
     Predict {
         /// The input log (.mcap).
         input: PathBuf,
-        /// Export folder; default: the bundled small network (models/small-synth-v2).
+        /// Export folder; default: $COOPTRAJ_WEIGHTS, else the bundled small network trained on
+        /// synthetic scenes only (models/small-synth-v2, compiled into this binary).
         #[arg(long)]
         weights: Option<PathBuf>,
         /// Folder of the Argoverse map files the log's map messages name.
@@ -237,10 +241,6 @@ enum CliError {
     Usage(String),
 }
 
-fn default_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match cli.command {
@@ -262,12 +262,7 @@ fn main() -> ExitCode {
                 weights,
                 maps,
                 out,
-            } => mcap_cmd::predict(
-                &input,
-                &weights.unwrap_or_else(|| PathBuf::from(predict::DEFAULT_WEIGHTS)),
-                &maps,
-                &out,
-            ),
+            } => mcap_cmd::predict(&input, weights.as_deref(), &maps, &out),
         },
         Command::Predict {
             input,
@@ -278,16 +273,17 @@ fn main() -> ExitCode {
             plot,
             threads,
         } => (|| {
+            let threads = resolve_threads(threads)?;
             let coop = coop_source(coop)?;
             let files = scene_files(std::slice::from_ref(&input))?;
             predict::run(&predict::PredictArgs {
                 files,
                 maps,
-                weights: weights.unwrap_or_else(|| PathBuf::from(predict::DEFAULT_WEIGHTS)),
+                weights,
                 coop,
                 out,
                 plot,
-                threads: threads.unwrap_or_else(default_threads).max(1),
+                threads,
             })
         })(),
         Command::Graph {
@@ -309,10 +305,18 @@ fn main() -> ExitCode {
                 seed,
                 epoch,
             };
-            let threads = threads.unwrap_or_else(default_threads);
+            let threads = match resolve_threads(threads) {
+                Ok(t) => t,
+                Err(e) => return report(Err(e.into())),
+            };
             run_graph(&input, &maps, out.as_deref(), &sampling, time, threads).map_err(Into::into)
         }
     };
+    report(result)
+}
+
+/// The exit status of a command's result, its error printed.
+fn report(result: Result<(), CliError>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::Build(graph_build::Error::Io { source, .. }))

@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use graph_build::coop::source::CoopSource;
 use graph_build::MapDir;
-use infer::Model;
 
 use crate::CliError;
 
@@ -28,11 +27,15 @@ pub fn convert(
     Ok(())
 }
 
-pub fn predict(input: &Path, weights: &Path, maps: &Path, out: &Path) -> Result<(), CliError> {
-    let model = Model::load(weights).map_err(|source| CliError::Weights {
-        path: weights.to_path_buf(),
-        source,
-    })?;
+pub fn predict(
+    input: &Path,
+    weights: Option<&Path>,
+    maps: &Path,
+    out: &Path,
+) -> Result<(), CliError> {
+    let weights = crate::bundled_weights::load(weights)?;
+    eprintln!("{}", weights.describe());
+    let model = weights.model;
     let bar = indicatif::ProgressBar::new(0).with_style(
         indicatif::ProgressStyle::with_template(
             "predict [{bar:30}] {pos} messages ({elapsed}, {msg})",

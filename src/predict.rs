@@ -20,15 +20,12 @@ use scene_plot::{write_plot, Modes, ScenePlot};
 
 use crate::CliError;
 
-/// The weights `predict` uses without `--weights`: the `small` network trained on the synthetic
-/// data set (docs/results.md), bundled in the repository.
-pub const DEFAULT_WEIGHTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/small-synth-v2");
-
 /// The options of `cooptraj predict`.
 pub struct PredictArgs {
     pub files: Vec<PathBuf>,
     pub maps: PathBuf,
-    pub weights: PathBuf,
+    /// `--weights`; `None`: the default ([`crate::bundled_weights::load`]).
+    pub weights: Option<PathBuf>,
     pub coop: CoopSource,
     pub out: PathBuf,
     pub plot: Option<PathBuf>,
@@ -43,8 +40,11 @@ struct Scene {
     without: Option<(SceneGraph, Prediction)>,
 }
 
+/// Predicts the scenes a few at a time (4 per thread), writing each scene's outputs and its
+/// table row as soon as its group is done, so memory does not grow with the number of scenes.
+/// A scene that fails is named and skipped; the others are still written, and the command
+/// fails at the end, naming how many failed.
 pub fn run(args: &PredictArgs) -> Result<(), CliError> {
-    let maps = MapDir::open(&args.maps)?;
     if let CoopSource::Given(_) = args.coop {
         if args.files.len() != 1 {
             return Err(CliError::Usage(format!(
@@ -53,20 +53,19 @@ pub fn run(args: &PredictArgs) -> Result<(), CliError> {
             )));
         }
     }
-    let model = Model::load(&args.weights)
-        .map_err(|source| CliError::Weights {
-            path: args.weights.clone(),
-            source,
-        })?
-        .with_threads(args.threads);
-    let arch = &model.architecture;
-    eprintln!(
-        "weights {} ({} parameters, d = {}{})",
-        args.weights.display(),
-        arch.parameter_count(),
-        arch.d,
-        if arch.baseline { ", Baseline" } else { "" }
-    );
+    let plot_target = args
+        .plot
+        .as_deref()
+        .map(|p| PlotTarget::new(p, args.files.len()))
+        .transpose()?;
+    let maps = MapDir::open(&args.maps)?;
+    let weights = crate::bundled_weights::load(args.weights.as_deref())?;
+    eprintln!("{}", weights.describe());
+    let model = weights.model.with_threads(args.threads);
+    std::fs::create_dir_all(&args.out).map_err(|e| graph_build::Error::io(&args.out, e))?;
+    if let Some(PlotTarget::Dir(dir)) = &plot_target {
+        std::fs::create_dir_all(dir).map_err(|e| graph_build::Error::io(dir, e))?;
+    }
     let no_coop = Sampling {
         config: CoopConfig {
             theta_gt: Some(0.0),
@@ -77,120 +76,201 @@ pub fn run(args: &PredictArgs) -> Result<(), CliError> {
         epoch: 0,
     };
     let bar = crate::progress_bar(args.files.len(), "predict");
-    let scenes = graph_build::batch::run_indexed(args.files.len(), args.threads, |i| {
-        let file = &args.files[i];
-        let result = (|| -> Result<Scene, CliError> {
-            let graph = match &args.coop {
-                CoopSource::Simulated(sampling) => build_file(file, &maps, sampling)?,
-                CoopSource::Given(messages) => {
-                    let scene = read_scene(file)?;
-                    let map = maps.get(&scene.city)?;
-                    build_scene_graph_given(&scene, &map, messages)?
+    let mut table = ErrorTable::default();
+    let (mut written, mut failed) = (0, 0);
+    for group in args.files.chunks(4 * args.threads.max(1)) {
+        let scenes = graph_build::batch::run_indexed(group.len(), args.threads, |i| {
+            Ok(predict_scene(
+                &group[i], &maps, &model, &args.coop, &no_coop,
+            ))
+        })?;
+        for (file, scene) in group.iter().zip(scenes) {
+            let done = scene.and_then(|s| {
+                write_scene(&s, &args.out, &weights.label)?;
+                if let Some(target) = &plot_target {
+                    let path = target.path_for(&s.graph.name);
+                    plot_scene(&s, &path, &weights.label)?;
+                    bar.suspend(|| println!("wrote plot {}", path.display()));
                 }
-            };
-            let pred = model.predict(&graph)?;
-            let without = if graph.actors.kind.iter().any(|&k| k > 0) {
-                let g = build_file(file, &maps, &no_coop)?;
-                let p = model.predict(&g)?;
-                Some((g, p))
-            } else {
-                None
-            };
-            Ok(Scene {
-                graph,
-                pred,
-                without,
-            })
-        })();
-        bar.inc(1);
-        Ok(result)
-    })?;
-    bar.finish_and_clear();
-    let scenes = scenes.into_iter().collect::<Result<Vec<_>, _>>()?;
-
-    std::fs::create_dir_all(&args.out).map_err(|e| graph_build::Error::io(&args.out, e))?;
-    for s in &scenes {
-        let stem = args.out.join(&s.graph.name);
-        write_npz(&stem.with_extension("npz"), &prediction_arrays(s))?;
-        let json = prediction_json(s, &args.weights);
-        write_atomic(&stem.with_extension("json"), json.as_bytes())?;
+                Ok(s)
+            });
+            match done {
+                Ok(s) => {
+                    written += 1;
+                    bar.suspend(|| table.add(&s));
+                }
+                Err(e) => {
+                    failed += 1;
+                    let text = e.to_string();
+                    let shown = file.display().to_string();
+                    bar.suspend(|| match text.contains(&shown) {
+                        true => eprintln!("error: {text}"),
+                        false => eprintln!("error: {shown}: {text}"),
+                    });
+                }
+            }
+            bar.inc(1);
+        }
     }
-    print_errors(&scenes);
+    bar.finish_and_clear();
+    table.finish();
     println!(
-        "wrote {} predictions (.json, .npz) to {}",
-        scenes.len(),
+        "wrote {written} predictions (.json, .npz) to {}",
         args.out.display()
     );
-    if let Some(plot) = &args.plot {
-        plot_scenes(&scenes, plot, &args.weights)?;
+    match failed {
+        0 => Ok(()),
+        n => Err(CliError::Usage(format!(
+            "{n} of {} scenes failed (listed above)",
+            args.files.len()
+        ))),
     }
+}
+
+/// The graphs and predictions of one scene file.
+fn predict_scene(
+    file: &Path,
+    maps: &MapDir,
+    model: &Model,
+    coop: &CoopSource,
+    no_coop: &Sampling,
+) -> Result<Scene, CliError> {
+    let graph = match coop {
+        CoopSource::Simulated(sampling) => build_file(file, maps, sampling)?,
+        CoopSource::Given(messages) => {
+            let scene = read_scene(file)?;
+            let map = maps.get(&scene.city)?;
+            build_scene_graph_given(&scene, &map, messages)?
+        }
+    };
+    let pred = model.predict(&graph)?;
+    let without = if graph.actors.kind.iter().any(|&k| k > 0) {
+        let g = build_file(file, maps, no_coop)?;
+        let p = model.predict(&g)?;
+        Some((g, p))
+    } else {
+        None
+    };
+    Ok(Scene {
+        graph,
+        pred,
+        without,
+    })
+}
+
+/// `<scene>.npz` and `<scene>.json` in `out`, each written atomically.
+fn write_scene(s: &Scene, out: &Path, weights: &str) -> Result<(), CliError> {
+    let stem = out.join(&s.graph.name);
+    write_npz(&stem.with_extension("npz"), &prediction_arrays(s))?;
+    let json = prediction_json(s, weights);
+    write_atomic(&stem.with_extension("json"), json.as_bytes())?;
     Ok(())
+}
+
+/// Where `--plot` puts the plots: one file for one scene, a folder of `<scene>.png` otherwise.
+enum PlotTarget {
+    File(PathBuf),
+    Dir(PathBuf),
+}
+
+impl PlotTarget {
+    /// Checked before any work: a file is `.png` or `.svg`; with several scenes, `--plot` must
+    /// name a folder.
+    fn new(path: &Path, scenes: usize) -> Result<Self, CliError> {
+        let Some(ext) = path.extension() else {
+            return Ok(PlotTarget::Dir(path.to_path_buf()));
+        };
+        if !["png", "svg"].contains(&ext.to_string_lossy().to_ascii_lowercase().as_str()) {
+            return Err(scene_plot::Error::Extension {
+                path: path.to_path_buf(),
+            }
+            .into());
+        }
+        if scenes > 1 {
+            return Err(CliError::Usage(format!(
+                "--plot {}: with several scenes --plot names a folder (one <scene>.png each)",
+                path.display()
+            )));
+        }
+        Ok(PlotTarget::File(path.to_path_buf()))
+    }
+
+    fn path_for(&self, scene: &str) -> PathBuf {
+        match self {
+            PlotTarget::File(p) => p.clone(),
+            PlotTarget::Dir(d) => d.join(format!("{scene}.png")),
+        }
+    }
 }
 
 fn errors_at(g: &SceneGraph, p: &Prediction) -> Option<[AoiErrors; 2]> {
     Some([aoi_errors(p, g, 1)?, aoi_errors(p, g, p.modes.min(6))?])
 }
 
-/// One table row per scene with a ground-truth future, and the means.
-fn print_errors(scenes: &[Scene]) {
-    let rows: Vec<_> = scenes
-        .iter()
-        .filter_map(|s| {
-            let with = errors_at(&s.graph, &s.pred)?;
-            let without = s.without.as_ref().and_then(|(g, p)| errors_at(g, p));
-            Some((
-                s.graph.name.as_str(),
-                with,
-                without.unwrap_or(with),
-                s.without.is_some(),
-            ))
-        })
-        .collect();
-    if rows.is_empty() {
-        println!("no scene has a ground-truth future: no errors to print");
-        return;
-    }
-    println!("AOI errors, metres (minADE / minFDE over the K most probable modes)");
-    println!(
-        "{:<24}   {:<28}   {:<28}",
-        "", "with the cooperative info", "without it"
-    );
-    println!(
-        "{:<24}   {:<28}   {:<28}",
-        "scene", "K=1            K=6", "K=1            K=6"
-    );
-    let cell = |e: &[AoiErrors; 2]| {
-        format!(
-            "{:5.2} / {:5.2}  {:5.2} / {:5.2}",
-            e[0].ade, e[0].fde, e[1].ade, e[1].fde
-        )
-    };
-    let mut sums = [[0.0f64; 4]; 2];
-    for (name, with, without, has_coop) in &rows {
-        let note = if *has_coop {
-            ""
-        } else {
-            "  (no cooperative actor)"
+/// The table of AOI errors, printed a row at a time: one row per scene with a ground-truth
+/// future, then the means.
+#[derive(Default)]
+struct ErrorTable {
+    rows: usize,
+    /// Sums of (with, without) x (K=1 ADE, K=1 FDE, K=6 ADE, K=6 FDE).
+    sums: [[f64; 4]; 2],
+}
+
+impl ErrorTable {
+    fn add(&mut self, s: &Scene) {
+        let Some(with) = errors_at(&s.graph, &s.pred) else {
+            return;
         };
-        println!("{name:<24}   {}   {}{note}", cell(with), cell(without));
-        for (k, e) in [with, without].into_iter().enumerate() {
-            for (j, v) in [e[0].ade, e[0].fde, e[1].ade, e[1].fde]
-                .into_iter()
-                .enumerate()
-            {
-                sums[k][j] += v / rows.len() as f64;
+        let without = s
+            .without
+            .as_ref()
+            .and_then(|(g, p)| errors_at(g, p))
+            .unwrap_or(with);
+        if self.rows == 0 {
+            println!("AOI errors, metres (minADE / minFDE over the K most probable modes)");
+            println!(
+                "{:<24}   {:<28}   {:<28}",
+                "", "with the cooperative info", "without it"
+            );
+            println!(
+                "{:<24}   {:<28}   {:<28}",
+                "scene", "K=1            K=6", "K=1            K=6"
+            );
+        }
+        let note = match s.without {
+            Some(_) => "",
+            None => "  (no cooperative actor)",
+        };
+        let [a, b] = [with, without].map(|e| [e[0].ade, e[0].fde, e[1].ade, e[1].fde]);
+        println!("{:<24}   {}   {}{note}", s.graph.name, cells(a), cells(b));
+        for (sum, e) in self.sums.iter_mut().zip([a, b]) {
+            for (t, v) in sum.iter_mut().zip(e) {
+                *t += v;
+            }
+        }
+        self.rows += 1;
+    }
+
+    fn finish(&self) {
+        match self.rows {
+            0 => println!("no scene has a ground-truth future: no errors to print"),
+            1 => {}
+            n => {
+                let [a, b] = self.sums.map(|s| s.map(|v| v / n as f64));
+                println!(
+                    "{:<24}   {}   {}",
+                    format!("mean of {n}"),
+                    cells(a),
+                    cells(b)
+                );
             }
         }
     }
-    if rows.len() > 1 {
-        let fmt = |m: [f64; 4]| format!("{:5.2} / {:5.2}  {:5.2} / {:5.2}", m[0], m[1], m[2], m[3]);
-        println!(
-            "{:<24}   {}   {}",
-            format!("mean of {}", rows.len()),
-            fmt(sums[0]),
-            fmt(sums[1])
-        );
-    }
+}
+
+/// K=1 and K=6 minADE / minFDE as table cells.
+fn cells(e: [f64; 4]) -> String {
+    format!("{:5.2} / {:5.2}  {:5.2} / {:5.2}", e[0], e[1], e[2], e[3])
 }
 
 /// The `.npz` of one scene: `traj` [A, M, H, 2] local frame, `traj_city` (float64), `probs`,
@@ -229,7 +309,7 @@ fn prediction_arrays(s: &Scene) -> Vec<Array> {
 
 /// The JSON of one scene (city frame): per actor its id, role, what it transmitted, and its modes
 /// with probabilities; the AOI's errors when the scene has a future.
-fn prediction_json(s: &Scene, weights: &Path) -> String {
+fn prediction_json(s: &Scene, weights: &str) -> String {
     use serde_json::{json, Value};
     let (p, g) = (&s.pred, &s.graph);
     let kinds = ["none", "path", "trajectory"];
@@ -268,7 +348,7 @@ fn prediction_json(s: &Scene, weights: &Path) -> String {
         "version": 1,
         "scene": g.name,
         "city": g.city,
-        "weights": weights.display().to_string(),
+        "weights": weights,
         "frame": "city",
         "steps": p.steps,
         "step_s": 0.1,
@@ -281,68 +361,48 @@ fn prediction_json(s: &Scene, weights: &Path) -> String {
     text
 }
 
-/// One plot for one scene at `path`; for several scenes, `path` is a folder receiving
-/// `<scene>.png`.
-fn plot_scenes(scenes: &[Scene], path: &Path, weights: &Path) -> Result<(), CliError> {
-    let has_ext = path.extension().is_some();
-    if scenes.len() > 1 && has_ext {
-        return Err(CliError::Usage(format!(
-            "--plot {}: with several scenes --plot names a folder (one <scene>.png each)",
-            path.display()
-        )));
-    }
-    if !has_ext {
-        std::fs::create_dir_all(path).map_err(|e| graph_build::Error::io(path, e))?;
-    }
-    let weights_name = weights.file_name().map_or_else(
-        || weights.display().to_string(),
-        |n| n.to_string_lossy().into(),
+/// The plot of one scene at `path` (PNG or SVG by its extension).
+fn plot_scene(s: &Scene, path: &Path, weights: &str) -> Result<(), CliError> {
+    let weights_name = Path::new(weights)
+        .file_name()
+        .map_or_else(|| weights.to_string(), |n| n.to_string_lossy().into());
+    let n = s.pred.modes * s.pred.steps * 2;
+    let kinds = &s.graph.actors.kind;
+    let (paths, trajs) = (
+        kinds.iter().filter(|&&k| k == 1).count(),
+        kinds.iter().filter(|&&k| k == 2).count(),
     );
-    for s in scenes {
-        let target = if has_ext {
-            path.to_path_buf()
-        } else {
-            path.join(format!("{}.png", s.graph.name))
-        };
-        let n = s.pred.modes * s.pred.steps * 2;
-        let kinds = &s.graph.actors.kind;
-        let (paths, trajs) = (
-            kinds.iter().filter(|&&k| k == 1).count(),
-            kinds.iter().filter(|&&k| k == 2).count(),
-        );
-        let errors = |g: &SceneGraph, p: &Prediction| {
-            errors_at(g, p).map_or("no ground truth".to_string(), |[_, k6]| {
-                format!("minADE {:.2} m, minFDE {:.2} m", k6.ade, k6.fde)
-            })
-        };
-        let mut subtitle = format!(
-            "{paths} path and {trajs} trajectory senders; K=6 with: {}",
-            errors(&s.graph, &s.pred)
-        );
-        if let Some((g, p)) = &s.without {
-            let _ = write!(subtitle, "; without: {}", errors(g, p));
-        }
-        let compare = s.without.as_ref().map(|(_, p)| Modes {
-            traj: &p.traj[..n],
-            probs: &p.probs[..p.modes],
-            label: "predicted, no cooperative info",
-        });
-        let plot = ScenePlot {
-            graph: &s.graph,
-            modes: Modes {
-                traj: &s.pred.traj[..n],
-                probs: &s.pred.probs[..s.pred.modes],
-                label: "predicted modes (opacity = p)",
-            },
-            compare,
-            title: format!(
-                "scene {} ({}), weights {weights_name}",
-                s.graph.name, s.graph.city
-            ),
-            subtitle,
-        };
-        write_plot(&target, &plot)?;
-        println!("wrote plot {}", target.display());
+    let errors = |g: &SceneGraph, p: &Prediction| {
+        errors_at(g, p).map_or("no ground truth".to_string(), |[_, k6]| {
+            format!("minADE {:.2} m, minFDE {:.2} m", k6.ade, k6.fde)
+        })
+    };
+    let mut subtitle = format!(
+        "{paths} path and {trajs} trajectory senders; K=6 with: {}",
+        errors(&s.graph, &s.pred)
+    );
+    if let Some((g, p)) = &s.without {
+        let _ = write!(subtitle, "; without: {}", errors(g, p));
     }
+    let compare = s.without.as_ref().map(|(_, p)| Modes {
+        traj: &p.traj[..n],
+        probs: &p.probs[..p.modes],
+        label: "predicted, no cooperative info",
+    });
+    let plot = ScenePlot {
+        graph: &s.graph,
+        modes: Modes {
+            traj: &s.pred.traj[..n],
+            probs: &s.pred.probs[..s.pred.modes],
+            label: "predicted modes (opacity = p)",
+        },
+        compare,
+        title: format!(
+            "scene {} ({}), weights {weights_name}",
+            s.graph.name, s.graph.city
+        ),
+        subtitle,
+    };
+    write_plot(path, &plot)?;
     Ok(())
 }

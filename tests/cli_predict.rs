@@ -244,3 +244,176 @@ fn errors_name_the_culprit_and_exit_1() {
     ]);
     assert!(String::from_utf8_lossy(&run.stderr).contains("one scene"));
 }
+
+/// Copies the fixture scenes into `dir`, plus `broken.csv` (not a scene) when `broken`.
+fn scene_folder(dir: &std::path::Path, broken: bool) -> PathBuf {
+    let (scenes, _) = fixture_dirs();
+    std::fs::create_dir_all(dir).unwrap();
+    for entry in std::fs::read_dir(&scenes).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+    }
+    if broken {
+        std::fs::write(dir.join("broken.csv"), "TIMESTAMP,TRACK_ID\nnot,a scene\n").unwrap();
+    }
+    dir.to_path_buf()
+}
+
+fn sorted_files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn a_broken_scene_among_good_ones_is_named_and_the_others_are_written() {
+    // The truth: the same good scenes predicted in a folder without the broken one.
+    let (_, maps) = fixture_dirs();
+    let tmp = tempfile::tempdir().unwrap();
+    let m = maps.to_str().unwrap();
+    let mut outputs = Vec::new();
+    for broken in [false, true] {
+        let dir = scene_folder(&tmp.path().join(format!("scenes-{broken}")), broken);
+        let out = tmp.path().join(format!("out-{broken}"));
+        let run = cooptraj(&[
+            "predict",
+            dir.to_str().unwrap(),
+            "--maps",
+            m,
+            "--theta-gt",
+            "1",
+            "--theta-type",
+            "0.5",
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&run.stderr);
+        if broken {
+            assert_eq!(run.status.code(), Some(1), "{err}");
+            assert!(err.contains("broken.csv"), "{err}");
+            assert!(err.contains("1 of 6 scenes failed"), "{err}");
+        } else {
+            assert!(run.status.success(), "{err}");
+        }
+        outputs.push(sorted_files(&out));
+    }
+    assert_eq!(outputs[0].len(), 10, "a .json and an .npz per good scene");
+    assert_eq!(outputs[0], outputs[1]);
+}
+
+#[test]
+fn the_binary_finds_its_bundled_weights_when_copied_elsewhere() {
+    // A copy of the binary in another folder, run from a third: it predicts with the weights
+    // compiled into it, the same bits as the repository's models/small-synth-v2 folder.
+    let (scenes, maps) = fixture_dirs();
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = tmp.path().join("bin").join("cooptraj");
+    std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+    std::fs::copy(env!("CARGO_BIN_EXE_cooptraj"), &bin).unwrap();
+    let cwd = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let scene = scenes.join("2645.csv");
+    let run = |out: &str, weights: Option<&PathBuf>, env: Option<&PathBuf>| {
+        let mut cmd = std::process::Command::new(&bin);
+        cmd.current_dir(&cwd).env_remove("COOPTRAJ_WEIGHTS").args([
+            "predict",
+            scene.to_str().unwrap(),
+            "--maps",
+            maps.to_str().unwrap(),
+            "--out",
+            out,
+        ]);
+        if let Some(w) = weights {
+            cmd.args(["--weights", w.to_str().unwrap()]);
+        }
+        if let Some(e) = env {
+            cmd.env("COOPTRAJ_WEIGHTS", e);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+            std::fs::read(cwd.join(out).join("2645.npz")).unwrap(),
+            std::fs::read_to_string(cwd.join(out).join("2645.json")).unwrap(),
+        )
+    };
+    let (err, bundled, json) = run("bundled", None, None);
+    assert!(err.contains("trained on synthetic scenes only"), "{err}");
+    assert!(
+        json.contains(r#""weights":"bundled:small-synth-v2""#),
+        "{json}"
+    );
+    let (_, folder, _) = run("folder", Some(&weights()), None);
+    assert_eq!(bundled, folder);
+    // $COOPTRAJ_WEIGHTS names another default: here the Baseline.
+    let baseline = root().join("models/small-synth-v2-baseline");
+    let (err, by_env, _) = run("env", None, Some(&baseline));
+    assert!(err.contains("Baseline"), "{err}");
+    assert_ne!(by_env, bundled);
+}
+
+#[test]
+fn thread_counts_and_architecture_sizes_out_of_range_are_refused() {
+    let (scenes, maps) = fixture_dirs();
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = scenes.join("1.csv");
+    let (s, m) = (scene.to_str().unwrap(), maps.to_str().unwrap());
+    let o = tmp.path().join("o");
+    for threads in ["-1", "1025", "99999999999999999999"] {
+        for command in ["predict", "graph"] {
+            let run = cooptraj(&[
+                command,
+                s,
+                "--maps",
+                m,
+                "--out",
+                o.to_str().unwrap(),
+                "--threads",
+                threads,
+            ]);
+            let err = String::from_utf8_lossy(&run.stderr);
+            assert_ne!(run.status.code(), Some(0), "{command} --threads {threads}");
+            assert!(
+                err.contains("threads"),
+                "{command} --threads {threads}: {err}"
+            );
+        }
+    }
+    // A model.json whose layer count would have the loader allocate until the process aborts
+    // (SIGABRT before): an error naming the field, exit status 1.
+    let huge = tmp.path().join("huge");
+    std::fs::create_dir_all(&huge).unwrap();
+    std::fs::copy(
+        weights().join("model.safetensors"),
+        huge.join("model.safetensors"),
+    )
+    .unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(weights().join("model.json")).unwrap()).unwrap();
+    json["architecture"]["lane_layers"] = (1u64 << 40).into();
+    std::fs::write(huge.join("model.json"), json.to_string()).unwrap();
+    let run = cooptraj(&[
+        "predict",
+        s,
+        "--maps",
+        m,
+        "--out",
+        o.to_str().unwrap(),
+        "--weights",
+        huge.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(err.contains("architecture field lane_layers"), "{err}");
+}

@@ -57,7 +57,7 @@ Reproduce, from the repository root (the checkouts and the venv may be anywhere)
     git -C "$LANEGCN_DIR" checkout 82e1bcc4206c4752833cae250dd61ad67db9dffb
     git clone https://github.com/argoverse/argoverse-api "$ARGOVERSE_API_DIR"
     git -C "$ARGOVERSE_API_DIR" checkout f886ac54fba9f06f8a7d109eb663c7f501b3aa8e
-    python3.11 -m venv /tmp/lanegcn-venv && . /tmp/lanegcn-venv/bin/activate
+    python3.11 -m venv .lanegcn-venv && . .lanegcn-venv/bin/activate
     pip install numpy==1.23.5 torch==2.15.0 scipy==1.15.3 pandas==2.3.3 shapely==2.1.2 \
         matplotlib==3.10.9 opencv-python-headless==4.11.0.86 scikit-image==0.24.0 colour==0.1.5 \
         descartes==1.1.0 omegaconf==2.4.0 tqdm threadpoolctl==3.8.0  # (torch pulls CUDA libs)

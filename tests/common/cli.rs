@@ -19,9 +19,12 @@ pub fn fixture_dirs() -> (PathBuf, PathBuf) {
     (f.join("forecasting"), f.join("map_files"))
 }
 
+/// Runs the binary under test with `args` (without `$COOPTRAJ_WEIGHTS`, so that its default
+/// weights are the bundled ones).
 pub fn cooptraj(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cooptraj"))
         .args(args)
+        .env_remove("COOPTRAJ_WEIGHTS")
         .output()
         .unwrap()
 }

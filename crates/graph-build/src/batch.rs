@@ -15,6 +15,37 @@ use crate::dataset::{Dataset, Sampling};
 use crate::error::{Error, Result};
 use crate::graph::{Batch, SceneGraph};
 
+/// The largest thread count a user may ask for ([`resolve_threads`]).
+pub const MAX_THREADS: i64 = 1024;
+
+/// The cores this process may use (`std::thread::available_parallelism`, 1 if unknown).
+pub fn available_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The thread count a user's `requested` means, for every surface that takes one (the CLI's
+/// `--threads`, `cooptraj.Engine(threads=)`, `python -m cooptraj.train --threads`): the range is
+/// `0..=MAX_THREADS`; 0 means every core ([`available_cores`]); a count above the cores is capped
+/// at the cores (more threads than cores only add switching: 128 threads on two cores took 20
+/// times as long as one). Results do not depend on the count. Outside the range (a negative
+/// count, or above [`MAX_THREADS`]) is an [`Error::InvalidArgument`] naming `threads`.
+pub fn resolve_threads(requested: i64) -> Result<usize> {
+    if !(0..=MAX_THREADS).contains(&requested) {
+        return Err(Error::InvalidArgument {
+            name: "threads",
+            detail: format!(
+                "{requested} is outside 0..={MAX_THREADS} (0 = all {} cores)",
+                available_cores()
+            ),
+        });
+    }
+    let cores = available_cores();
+    Ok(match requested as usize {
+        0 => cores,
+        n => n.min(cores),
+    })
+}
+
 /// The pool of the last multi-threaded call, with the process id and thread count it was made
 /// for. A forked child sees another process id and makes its own (the inherited pool has no
 /// threads in the child and is leaked, never used or dropped).
@@ -130,6 +161,19 @@ pub fn build_batch(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn thread_counts_resolve_within_the_cores() {
+        use super::{available_cores, resolve_threads, MAX_THREADS};
+        let cores = available_cores();
+        assert_eq!(resolve_threads(0).unwrap(), cores);
+        assert_eq!(resolve_threads(1).unwrap(), 1);
+        assert_eq!(resolve_threads(MAX_THREADS).unwrap(), cores);
+        for bad in [-1, MAX_THREADS + 1, i64::MAX, i64::MIN] {
+            let e = resolve_threads(bad).unwrap_err().to_string();
+            assert!(e.contains("threads") && e.contains("0..=1024"), "{e}");
+        }
+    }
+
     use super::*;
 
     /// The tests here share the process's pool; they run one at a time.

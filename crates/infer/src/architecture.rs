@@ -12,6 +12,25 @@ pub const MODULE_ORDER: [&str; 9] = [
     "l2p", "p2p", "p2a", "a2l", "l2l", "t2l", "l2a", "a2a", "t2a",
 ];
 
+/// The inclusive range of every sized architecture field, `(field, min, max)`: the paper's
+/// values (`d` 256, `heads` 8, `head_dim` 32, `head_width` 4096, 4 / 4 / 2 layers, 6 modes) lie
+/// well inside; the bounds keep a hand-edited `model.json` or `ModelConfig` from sizing
+/// allocations by absurd values. `tcn_dilations` bounds each of its three dilations. The
+/// Python `ModelConfig` reads this table (`cooptraj._native.architecture_ranges`).
+pub const RANGES: [(&str, usize, usize); 11] = [
+    ("d", 2, 1024),
+    ("heads", 1, 64),
+    ("head_dim", 1, 1024),
+    ("head_width", 1, 16384),
+    ("tcn_dilations", 1, 32),
+    ("lane_layers", 1, 16),
+    ("path_layers", 1, 16),
+    ("fusion_layers", 1, 8),
+    ("lane_dilations", 1, 6),
+    ("path_dilations", 1, 4),
+    ("modes", 1, 64),
+];
+
 /// The fields of `model.json`'s `architecture` that define the network (the trainer's
 /// `ModelConfig`); the derived facts beside them are not read.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -58,22 +77,20 @@ pub struct TensorSpec {
 }
 
 impl Architecture {
-    /// Checks the ranges SPEC section 4 and the trainer's `ModelConfig` allow; the error names
-    /// the field.
+    /// Checks the ranges SPEC section 4 and the trainer's `ModelConfig` allow ([`RANGES`],
+    /// `docs/export-format.md`), before anything is sized by them; the error names the field.
     pub fn check(&self) -> Result<()> {
         let bad = |name: &'static str, detail: String| Err(Error::Architecture { name, detail });
-        for (name, v) in [
-            ("d", self.d),
-            ("heads", self.heads),
-            ("head_dim", self.head_dim),
-            ("head_width", self.head_width),
-            ("lane_layers", self.lane_layers),
-            ("path_layers", self.path_layers),
-            ("fusion_layers", self.fusion_layers),
-            ("modes", self.modes),
-        ] {
-            if v == 0 {
-                return bad(name, "must be at least 1".into());
+        if self.tcn_dilations.len() != 3 {
+            return bad(
+                "tcn_dilations",
+                format!("{:?}: want three dilations", self.tcn_dilations),
+            );
+        }
+        for (&(name, lo, hi), (field, values)) in RANGES.iter().zip(self.sized_fields()) {
+            debug_assert_eq!(name, field, "RANGES and sized_fields list the same fields");
+            if let Some(v) = values.iter().find(|v| !(lo..=hi).contains(*v)) {
+                return bad(name, format!("{v} is outside {lo}..={hi}"));
             }
         }
         if self.heads * self.head_dim != self.d {
@@ -90,24 +107,6 @@ impl Architecture {
             return bad(
                 "d",
                 format!("{} must be even (the TCN's first width is d / 2)", self.d),
-            );
-        }
-        if !(1..=6).contains(&self.lane_dilations) {
-            return bad(
-                "lane_dilations",
-                format!("{} is outside 1..=6", self.lane_dilations),
-            );
-        }
-        if !(1..=4).contains(&self.path_dilations) {
-            return bad(
-                "path_dilations",
-                format!("{} is outside 1..=4", self.path_dilations),
-            );
-        }
-        if self.tcn_dilations.len() != 3 || self.tcn_dilations.contains(&0) {
-            return bad(
-                "tcn_dilations",
-                format!("{:?}: want three dilations >= 1", self.tcn_dilations),
             );
         }
         if self.history_steps != 20 || self.future_steps != 30 {
@@ -132,6 +131,24 @@ impl Architecture {
             }
         }
         Ok(())
+    }
+
+    /// The fields [`RANGES`] bounds, in its order, with their values.
+    fn sized_fields(&self) -> [(&'static str, &[usize]); 11] {
+        use std::slice::from_ref;
+        [
+            ("d", from_ref(&self.d)),
+            ("heads", from_ref(&self.heads)),
+            ("head_dim", from_ref(&self.head_dim)),
+            ("head_width", from_ref(&self.head_width)),
+            ("tcn_dilations", &self.tcn_dilations),
+            ("lane_layers", from_ref(&self.lane_layers)),
+            ("path_layers", from_ref(&self.path_layers)),
+            ("fusion_layers", from_ref(&self.fusion_layers)),
+            ("lane_dilations", from_ref(&self.lane_dilations)),
+            ("path_dilations", from_ref(&self.path_dilations)),
+            ("modes", from_ref(&self.modes)),
+        ]
     }
 
     /// Whether module `name` runs.
@@ -339,6 +356,21 @@ mod tests {
         assert!(err(|a| a.modules = vec!["x2y".into()]).contains("unknown"));
         assert!(err(|a| a.d = 0).contains("d"));
         assert!(err(|a| a.tcn_dilations = vec![1, 3]).contains("tcn_dilations"));
+        assert!(err(|a| a.tcn_dilations = vec![1, 0, 9]).contains("tcn_dilations"));
+        // Sizes beyond the documented ranges (a hand-edited model.json once made the engine
+        // allocate until the process aborted).
+        assert!(err(|a| a.lane_layers = 1 << 40).contains("lane_layers"));
+        assert!(err(|a| a.fusion_layers = 9).contains("fusion_layers"));
+        assert!(err(|a| a.head_width = 16385).contains("head_width"));
+        assert!(err(|a| a.modes = 1 << 30).contains("modes"));
+        let e = err(|a| {
+            a.d = 1 << 20;
+            a.head_dim = 1 << 17;
+        });
+        assert!(
+            e.contains("architecture field d:") && e.contains("1..="),
+            "{e}"
+        );
         Architecture::paper(false).check().unwrap();
         Architecture::paper(true).check().unwrap();
     }

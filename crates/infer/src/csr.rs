@@ -17,10 +17,22 @@ pub struct Csr {
     pub cols: Vec<i64>,
 }
 
+/// The most rows a pattern may have ([`csr_from_pairs`]): 2^26 = 67,108,864 nodes, 200 times
+/// the lane nodes of a paper batch of 64 of the largest real scenes; its row pointers take
+/// 512 MiB.
+pub const MAX_ROWS: usize = 1 << 26;
+
 /// The CSR of the entries `(rows[i], cols[i])` of a `n_rows`-row pattern, by a stable counting
 /// sort: within a row, entries keep their input order (and so the order of their sums in
-/// [`sum_rows`]). Preconditions: `rows.len() == cols.len()` and every row in `[0, n_rows)`.
+/// [`sum_rows`]). Preconditions: `rows.len() == cols.len()`, `n_rows <= MAX_ROWS` and every row
+/// in `[0, n_rows)`; each is an [`Error::InvalidArgument`] otherwise.
 pub fn csr_from_pairs(rows: &[i64], cols: &[i64], n_rows: usize) -> Result<Csr> {
+    if n_rows > MAX_ROWS {
+        return Err(Error::invalid(
+            "n_rows",
+            format!("{n_rows} is outside 0..={MAX_ROWS}"),
+        ));
+    }
     if rows.len() != cols.len() {
         return Err(Error::invalid(
             "cols",

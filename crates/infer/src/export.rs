@@ -4,7 +4,8 @@
 //! [`Export::open`] checks, in this order, and reports the first failure by name:
 //! the files exist and read; `model.json` is JSON with `format` `"cooptraj-model"` and a known
 //! `format_version`; its `architecture` is valid ([`Architecture::check`]); `model.safetensors`
-//! has the size `model.json` records and parses as safetensors (a truncated file fails here);
+//! has the size and sha256 `model.json` records (a file of another export, or bytes changed since
+//! export, fail here; hashing costs about 4 ms per MB, BENCHMARKS.md) and parses as safetensors;
 //! every tensor the architecture implies is present as `F32` with its shape, and there is no
 //! other tensor.
 
@@ -19,7 +20,7 @@ use serde::Deserialize;
 
 use crate::architecture::{Architecture, TensorSpec};
 use crate::error::{Error, Result};
-use crate::weights::Weights;
+use crate::weights::{WeightBytes, Weights};
 
 /// The export format versions this engine reads.
 pub const FORMAT_VERSIONS: [u64; 1] = [1];
@@ -35,6 +36,8 @@ struct ModelJson {
 struct WeightsJson {
     file: String,
     bytes: u64,
+    /// Hex sha256 of `model.safetensors`.
+    sha256: String,
 }
 
 /// An opened, checked export: the architecture and the memory-mapped weights.
@@ -42,7 +45,7 @@ pub struct Export {
     /// The network's architecture, from `model.json`.
     pub architecture: Architecture,
     weights_path: PathBuf,
-    map: Arc<Mmap>,
+    map: Arc<WeightBytes>,
     /// The tensors in state-dict order, each with the byte range of its data in `map`.
     tensors: Vec<(TensorSpec, std::ops::Range<usize>)>,
 }
@@ -63,67 +66,51 @@ impl Export {
             path: json_path.clone(),
             source,
         })?;
-        let value: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| format_error(&json_path, format!("not JSON: {e}")))?;
-        match value.get("format").and_then(|f| f.as_str()) {
-            Some("cooptraj-model") => {}
-            other => {
-                return Err(format_error(
-                    &json_path,
-                    format!("format is {other:?}, expected \"cooptraj-model\""),
-                ))
-            }
-        }
-        let version = value.get("format_version").and_then(|v| v.as_u64());
-        if !version.is_some_and(|v| FORMAT_VERSIONS.contains(&v)) {
-            return Err(format_error(
-                &json_path,
-                format!(
-                    "unsupported format_version {}; this engine reads {FORMAT_VERSIONS:?}",
-                    value
-                        .get("format_version")
-                        .map_or("(missing)".into(), |v| v.to_string())
-                ),
-            ));
-        }
-        let json: ModelJson =
-            serde_json::from_value(value).map_err(|e| format_error(&json_path, e.to_string()))?;
-        json.architecture.check()?;
-        if json.weights.file != "model.safetensors" {
-            return Err(format_error(
-                &json_path,
-                format!(
-                    "weights.file is {:?}, expected \"model.safetensors\"",
-                    json.weights.file
-                ),
-            ));
-        }
-
+        let json = parse_model_json(&json_path, &text)?;
         let weights_path = dir.join("model.safetensors");
         let io = |source| Error::Io {
             path: weights_path.clone(),
             source,
         };
         let file = File::open(&weights_path).map_err(io)?;
-        let len = file.metadata().map_err(io)?.len();
-        if len != json.weights.bytes {
-            return Err(format_error(
-                &weights_path,
-                format!(
-                    "{len} bytes, but model.json records {} (truncated, or not this export's weights)",
-                    json.weights.bytes
-                ),
-            ));
-        }
+        check_size(&weights_path, file.metadata().map_err(io)?.len(), &json)?;
         // SAFETY: the map is read-only; the documented precondition of `open` is that the export
         // is not modified while it is open (the exporter replaces files by rename, which leaves
         // a mapped file intact).
         let map = unsafe { Mmap::map(&file) }.map_err(io)?;
-        let tensors = check_tensors(&weights_path, &map, &json.architecture)?;
+        Self::checked(json, weights_path, WeightBytes::Mapped(map))
+    }
+
+    /// An export compiled into the program (`include_bytes!` of its two files), with the checks
+    /// of [`Export::open`]; `name` stands for its folder in errors (e.g. `bundled small-synth-v2`).
+    /// The weights are read in place where `weights` is 4-byte aligned (wrap the
+    /// `include_bytes!` in an `#[repr(align(8))]` struct), else decoded into copies.
+    pub fn from_static(name: &str, json: &str, weights: &'static [u8]) -> Result<Self> {
+        let dir = PathBuf::from(name);
+        let json = parse_model_json(&dir.join("model.json"), json)?;
+        let weights_path = dir.join("model.safetensors");
+        check_size(&weights_path, weights.len() as u64, &json)?;
+        Self::checked(json, weights_path, WeightBytes::Static(weights))
+    }
+
+    /// Checks the weights' bytes against `json` (checksum, then tensors).
+    fn checked(json: ModelJson, weights_path: PathBuf, bytes: WeightBytes) -> Result<Self> {
+        let sha256 = sha256_hex(&bytes);
+        if !sha256.eq_ignore_ascii_case(&json.weights.sha256) {
+            return Err(format_error(
+                &weights_path,
+                format!(
+                    "sha256 {sha256} differs from the {} model.json records (the bytes changed \
+                     since export, or the file is another export's)",
+                    json.weights.sha256
+                ),
+            ));
+        }
+        let tensors = check_tensors(&weights_path, &bytes, &json.architecture)?;
         Ok(Export {
             architecture: json.architecture,
             weights_path,
-            map: Arc::new(map),
+            map: Arc::new(bytes),
             tensors,
         })
     }
@@ -161,6 +148,70 @@ impl Export {
     pub fn weights(&self, name: &str) -> Result<Weights> {
         Ok(Weights::from_map(&self.map, self.range(name)?))
     }
+}
+
+/// `model.json`'s text (read from `json_path`), checked: format tag, version, architecture,
+/// weights file name.
+fn parse_model_json(json_path: &Path, text: &str) -> Result<ModelJson> {
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| format_error(json_path, format!("not JSON: {e}")))?;
+    match value.get("format").and_then(|f| f.as_str()) {
+        Some("cooptraj-model") => {}
+        other => {
+            return Err(format_error(
+                json_path,
+                format!("format is {other:?}, expected \"cooptraj-model\""),
+            ))
+        }
+    }
+    let version = value.get("format_version").and_then(|v| v.as_u64());
+    if !version.is_some_and(|v| FORMAT_VERSIONS.contains(&v)) {
+        return Err(format_error(
+            json_path,
+            format!(
+                "unsupported format_version {}; this engine reads {FORMAT_VERSIONS:?}",
+                value
+                    .get("format_version")
+                    .map_or("(missing)".into(), |v| v.to_string())
+            ),
+        ));
+    }
+    let json: ModelJson =
+        serde_json::from_value(value).map_err(|e| format_error(json_path, e.to_string()))?;
+    json.architecture.check()?;
+    if json.weights.file != "model.safetensors" {
+        return Err(format_error(
+            json_path,
+            format!(
+                "weights.file is {:?}, expected \"model.safetensors\"",
+                json.weights.file
+            ),
+        ));
+    }
+    Ok(json)
+}
+
+/// The weights file's size against the one `json` records.
+fn check_size(weights_path: &Path, len: u64, json: &ModelJson) -> Result<()> {
+    if len != json.weights.bytes {
+        return Err(format_error(
+            weights_path,
+            format!(
+                "{len} bytes, but model.json records {} (truncated, or not this export's weights)",
+                json.weights.bytes
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The lowercase hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Parses the safetensors header and checks it against the architecture's tensors; returns

@@ -1,23 +1,44 @@
-//! [`Weights`]: one tensor's values, borrowed from the memory-mapped weights file (no copy) or,
-//! where the file's data is not 4-byte aligned or the machine is big-endian, decoded once.
+//! [`Weights`]: one tensor's values, borrowed from the memory-mapped weights file or from weights
+//! embedded in the program (no copy) or, where the data is not 4-byte aligned or the machine is
+//! big-endian, decoded once.
 
 use std::ops::Range;
 use std::sync::Arc;
 
 use memmap2::Mmap;
 
+/// The bytes of a `model.safetensors`: a read-only memory map of the file, or bytes compiled
+/// into the program (`include_bytes!`).
+#[derive(Debug)]
+pub enum WeightBytes {
+    /// The mapped file.
+    Mapped(Mmap),
+    /// Bytes that live as long as the program.
+    Static(&'static [u8]),
+}
+
+impl std::ops::Deref for WeightBytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            WeightBytes::Mapped(m) => m,
+            WeightBytes::Static(b) => b,
+        }
+    }
+}
+
 /// The f32 values of one tensor, row-major in its PyTorch shape.
 #[derive(Debug, Clone)]
 pub enum Weights {
-    /// A byte range of the mapped `model.safetensors`, 4-byte aligned, little-endian f32.
-    Mapped(Arc<Mmap>, Range<usize>),
+    /// A byte range of the `model.safetensors` bytes, 4-byte aligned, little-endian f32.
+    Mapped(Arc<WeightBytes>, Range<usize>),
     /// Values held in memory (decoded from an unaligned file, or given by a caller).
     Owned(Vec<f32>),
 }
 
 impl Weights {
     /// The tensor at `range` of `map`: borrowed when it can be read in place, else decoded.
-    pub(crate) fn from_map(map: &Arc<Mmap>, range: Range<usize>) -> Self {
+    pub(crate) fn from_map(map: &Arc<WeightBytes>, range: Range<usize>) -> Self {
         let bytes = &map[range.clone()];
         if cfg!(target_endian = "little") && bytemuck::try_cast_slice::<u8, f32>(bytes).is_ok() {
             return Weights::Mapped(map.clone(), range);

@@ -70,7 +70,11 @@ pub fn write_export(dir: &Path, arch: &Architecture, tensors: &[(String, Vec<f32
         "tensors": expected.iter().map(|t| (t.name.clone(), serde_json::json!({"shape": t.shape, "dtype": "float32"}))).collect::<serde_json::Map<_, _>>(),
         "training": {"config": {}, "step": null, "samples_seen": null},
         "source": {"writer": "infer::write_export"},
-        "weights": {"file": "model.safetensors", "bytes": weights.len()},
+        "weights": {
+            "file": "model.safetensors",
+            "bytes": weights.len(),
+            "sha256": crate::export::sha256_hex(&weights),
+        },
     });
     let text = serde_json::to_string_pretty(&json).expect("JSON values serialise");
     let w = dir.join("model.safetensors");

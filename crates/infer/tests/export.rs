@@ -81,8 +81,17 @@ fn edit_json(dir: &Path, f: impl FnOnce(&mut serde_json::Value)) {
     std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
 }
 
+/// Records the weights file's current size and sha256 in model.json, as the exporter would.
+fn record_weights(dir: &Path) {
+    let bytes = std::fs::read(dir.join("model.safetensors")).unwrap();
+    edit_json(dir, |v| {
+        v["weights"]["bytes"] = bytes.len().into();
+        v["weights"]["sha256"] = infer::export::sha256_hex(&bytes).into();
+    });
+}
+
 /// Rewrites the weights with `f` applied to (name -> (dtype, shape, bytes)), and records the new
-/// size in model.json so that only the tensor check can fail.
+/// size and sha256 in model.json so that only the tensor check can fail.
 fn edit_weights(dir: &Path, f: impl FnOnce(&mut HashMap<String, (Dtype, Vec<usize>, Vec<u8>)>)) {
     let bytes = std::fs::read(dir.join("model.safetensors")).unwrap();
     let st = SafeTensors::deserialize(&bytes).unwrap();
@@ -103,7 +112,7 @@ fn edit_weights(dir: &Path, f: impl FnOnce(&mut HashMap<String, (Dtype, Vec<usiz
         .collect();
     let out = safetensors::serialize(views, None).unwrap();
     std::fs::write(dir.join("model.safetensors"), &out).unwrap();
-    edit_json(dir, |v| v["weights"]["bytes"] = out.len().into());
+    record_weights(dir);
 }
 
 fn open_err(dir: &Path) -> String {
@@ -148,11 +157,56 @@ fn truncated_weights_are_named() {
         e.contains("model.safetensors") && e.contains("truncated"),
         "{e}"
     );
-    // The recorded size edited to match: the safetensors parser catches it.
-    edit_json(dir.path(), |v| {
-        v["weights"]["bytes"] = (bytes.len() - 100).into()
-    });
+    // The recorded size and checksum edited to match: the safetensors parser catches it.
+    record_weights(dir.path());
     assert!(open_err(dir.path()).contains("not a valid safetensors file"));
+}
+
+#[test]
+fn changed_weight_bytes_under_a_stale_checksum_are_refused() {
+    // One bit of the last weight flipped: same size, valid safetensors, different model. The
+    // Python loader refuses it by the sha256 model.json records; so must this one.
+    let dir = copy();
+    let path = dir.path().join("model.safetensors");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 0x01;
+    std::fs::write(&path, &bytes).unwrap();
+    SafeTensors::deserialize(&bytes).expect("still a valid safetensors file");
+    let e = open_err(dir.path());
+    assert!(
+        e.contains("model.safetensors") && e.contains("sha256") && e.contains("differs"),
+        "{e}"
+    );
+    // The same bytes with their checksum recorded open.
+    record_weights(dir.path());
+    Export::open(dir.path()).unwrap();
+    // A model.json without a checksum is not this format.
+    edit_json(dir.path(), |v| {
+        v["weights"].as_object_mut().unwrap().remove("sha256");
+    });
+    assert!(open_err(dir.path()).contains("sha256"));
+}
+
+#[test]
+fn absurd_architecture_sizes_are_refused_before_allocating() {
+    // Each of these once made the loader allocate until the process aborted (or overflow).
+    for (field, value) in [
+        ("lane_layers", serde_json::json!(1u64 << 40)),
+        ("fusion_layers", serde_json::json!(1_000_000_000)),
+        ("head_width", serde_json::json!(1u64 << 50)),
+        ("modes", serde_json::json!(100_000)),
+        ("d", serde_json::json!(1u64 << 33)),
+        ("tcn_dilations", serde_json::json!([1, 1u64 << 40, 9])),
+    ] {
+        let dir = copy();
+        edit_json(dir.path(), |v| v["architecture"][field] = value.clone());
+        let e = open_err(dir.path());
+        assert!(
+            e.contains(&format!("architecture field {field}: ")) && e.contains("outside"),
+            "{field}: {e}"
+        );
+    }
 }
 
 #[test]

@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{arrays_from_dict, class_of, graph_from_dict, guard, raise};
+use crate::{arrays_from_dict, class_of, graph_from_dict, guard, raise, threads_arg};
 
 fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
     use infer::Error;
@@ -36,6 +36,14 @@ pub(crate) fn gemm_gflops(py: Python<'_>, m: usize, n: usize, k: usize, runs: us
     py.detach(|| infer::profile::gemm_gflops(m, n, k, runs))
 }
 
+/// The range of every sized architecture field, `[(field, min, max)]`
+/// (`infer::architecture::RANGES`): what `ModelConfig` checks, so that the trainer and the engine
+/// accept the same networks.
+#[pyfunction]
+pub(crate) fn architecture_ranges() -> Vec<(&'static str, usize, usize)> {
+    infer::architecture::RANGES.to_vec()
+}
+
 /// The exported network at `path`, run by the Rust engine (see `cooptraj.Engine`).
 #[pyclass(frozen, module = "cooptraj._native")]
 pub(crate) struct Engine {
@@ -45,12 +53,10 @@ pub(crate) struct Engine {
 #[pymethods]
 impl Engine {
     #[new]
-    #[pyo3(signature = (path, threads = 1))]
-    fn new(py: Python<'_>, path: PathBuf, threads: usize) -> PyResult<Self> {
+    #[pyo3(signature = (path, threads))]
+    fn new(py: Python<'_>, path: PathBuf, threads: &Bound<'_, PyAny>) -> PyResult<Self> {
         guard(|| {
-            if threads == 0 {
-                return raise(py, "ArgumentError", "threads must be at least 1".into());
-            }
+            let threads = threads_arg(py, threads)?;
             let model = to_py(py, py.detach(|| Model::load(&path)))?.with_threads(threads);
             Ok(Engine { model })
         })

@@ -95,9 +95,20 @@ pub(crate) fn csr_from_coo<'py>(
     py: Python<'py>,
     rows: PyReadonlyArray1<'py, i64>,
     cols: PyReadonlyArray1<'py, i64>,
-    n_rows: usize,
+    n_rows: i64,
 ) -> PyResult<(Int64Array<'py>, Int64Array<'py>)> {
     guard(|| {
+        // Negative counts reach here as i64 so that the error names `n_rows`, not an overflow.
+        let n_rows = usize::try_from(n_rows).or_else(|_| {
+            raise(
+                py,
+                "ArgumentError",
+                format!(
+                    "invalid argument n_rows: {n_rows} is outside 0..={}",
+                    infer::csr::MAX_ROWS
+                ),
+            )
+        })?;
         require_c_order(py, "rows", rows.is_c_contiguous())?;
         require_c_order(py, "cols", cols.is_c_contiguous())?;
         let (rows, cols) = (slice_of(rows.as_slice()), slice_of(cols.as_slice()));

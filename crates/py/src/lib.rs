@@ -273,8 +273,14 @@ impl Dataset {
     }
 
     /// Builds and collates the graphs of `indices` on `threads` threads (GIL released).
-    fn batch(&self, py: Python<'_>, indices: Vec<usize>, threads: usize) -> PyResult<Py<PyDict>> {
+    fn batch(
+        &self,
+        py: Python<'_>,
+        indices: Vec<usize>,
+        threads: &Bound<'_, PyAny>,
+    ) -> PyResult<Py<PyDict>> {
         guard(|| {
+            let threads = threads_arg(py, threads)?;
             let sampling = self.sampling();
             let b = py.detach(|| build_batch(&self.inner, &indices, &sampling, threads));
             arrays_to_dict(py, to_py(py, b)?.into_arrays())
@@ -307,6 +313,29 @@ fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64) -> PyResult<usi
     })
 }
 
+/// A thread count from Python (`threads=`), resolved as every surface does
+/// ([`graph_build::batch::resolve_threads`]: 0..=1024, 0 = all cores, capped at the cores); a
+/// value that is not an integer in that range is an `ArgumentError` naming `threads`.
+pub(crate) fn threads_arg(py: Python<'_>, threads: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let Ok(n) = threads.extract::<i64>() else {
+        let shown = threads
+            .repr()
+            .map_or_else(|_| "?".into(), |r| r.to_string());
+        return raise(
+            py,
+            "ArgumentError",
+            format!("invalid argument threads: {shown} is not an integer in 0..=1024"),
+        );
+    };
+    to_py(py, graph_build::batch::resolve_threads(n))
+}
+
+/// [`threads_arg`] as a function, for the Python surfaces that run torch threads (`train`).
+#[pyfunction]
+fn resolve_threads(py: Python<'_>, threads: &Bound<'_, PyAny>) -> PyResult<usize> {
+    guard(|| threads_arg(py, threads))
+}
+
 /// Test hook: panics inside [`guard`], which must surface as `CooptrajError`.
 #[pyfunction]
 fn _panic_for_tests() -> PyResult<()> {
@@ -324,6 +353,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::gemm_gflops, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::architecture_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

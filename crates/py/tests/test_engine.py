@@ -133,8 +133,12 @@ def test_engine_errors_name_the_file_tensor_or_array(
     del bad["lane_ctr"]
     with pytest.raises(GraphError, match="lane_ctr"):
         engine.predict(bad)
-    with pytest.raises(cooptraj.ArgumentError, match="threads"):
-        cooptraj.Engine(tmp_path / "m", threads=0)
+    for threads in (-1, 1025, 10**30, 2.5, "2"):
+        with pytest.raises(cooptraj.ArgumentError, match="threads"):
+            cooptraj.Engine(tmp_path / "m", threads=threads)  # type: ignore[arg-type]
+    cores = cooptraj.Engine(tmp_path / "m", threads=0).threads  # 0: every core
+    assert cores >= 1
+    assert cooptraj.Engine(tmp_path / "m", threads=1024).threads == cores  # capped at the cores
 
 
 def test_profile_counts_the_head_by_hand_and_lists_every_module(

@@ -233,8 +233,30 @@ def test_missing_and_bad_json(exported: Tuple[CoopTrajNet, Path], tmp_path: Path
     with pytest.raises(ExportError, match=r"model\.json: tensor 'head\.0\.weight' has shape"):
         load_export(out)
 
+    # Sizes beyond the documented ranges are refused before a module is built (they once
+    # ended in std::bad_alloc); the error names the field.
+    for field, value in (("lane_layers", 1 << 40), ("head_width", 1 << 50), ("d", 1 << 33)):
+        rewrite(architecture={**doc["architecture"], field: value})
+        with pytest.raises(ExportError, match=rf"model\.json: architecture: .*{field} = "):
+            cooptraj.load_model(out)
+
     rewrite()
     load_export(out)
+
+
+def test_training_paths_are_recorded_relative(tmp_path: Path) -> None:
+    # model.json is committed with the bundled weights: a training configuration's absolute
+    # paths are recorded relative to the current folder, never as this machine's paths.
+    training = {
+        "config": {"data": str(tmp_path / "scenes"), "maps": "rel/maps", "lr": 0.001},
+        "step": 3,
+        "samples_seen": 96,
+    }
+    export_model(_random_model(), tmp_path / "out", training=training)
+    config = json.loads((tmp_path / "out" / "model.json").read_text())["training"]["config"]
+    assert config["data"] == os.path.relpath(tmp_path / "scenes")
+    assert not os.path.isabs(config["data"]) and config["maps"] == "rel/maps"
+    assert config["lr"] == 0.001
 
 
 def test_weights_mismatches_name_the_tensor(exported: Tuple[CoopTrajNet, Path]) -> None:

@@ -230,3 +230,7 @@ def test_native_row_sums_against_a_dense_product() -> None:
         _native.csr_sum_rows(ptr, sorted_cols, x.numpy(), out.double().numpy(), 1)
     with pytest.raises(ArgumentError, match="row 40"):
         _native.csr_from_coo(torch.tensor([40]).numpy(), torch.tensor([0]).numpy(), 40)
+    # A row count beyond the documented bound once aborted the process allocating its pointers.
+    for n_rows in (2**26 + 1, 2**62, -1):
+        with pytest.raises(ArgumentError, match="n_rows"):
+            _native.csr_from_coo(torch.tensor([0]).numpy(), torch.tensor([0]).numpy(), n_rows)

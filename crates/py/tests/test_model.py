@@ -4,15 +4,16 @@ totals, hand-computed loss and metric values, and batches on the edges of the do
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import cooptraj
 import pytest
 import torch
-from conftest import MAPS, SCENES
-from cooptraj.loss import best_mode, trajectory_loss
+from conftest import MAPS, REPO, SCENES
+from cooptraj.loss import best_mode, loss_counts, trajectory_loss
 from cooptraj.metrics import aoi_errors, summarise
-from cooptraj.nn import CoopTrajNet, ModelConfig, Prediction, config_from_preset, count_parameters
+from cooptraj.nn import ARCHITECTURE_RANGES, CoopTrajNet, ModelConfig, Prediction, config_from_preset, count_parameters
 
 
 def test_parameter_counts_follow_section_4() -> None:
@@ -38,6 +39,45 @@ def test_config_round_trip_and_unknown_keys(tmp_path: Path) -> None:
         ModelConfig(modules=("a2a", "l2a"))
     base = config_from_preset("tiny", baseline=True)
     assert base.modules == ("a2l", "l2l", "l2a", "a2a") and not base.uses_paths
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("lane_layers", 1 << 40),
+        ("fusion_layers", 9),
+        ("head_width", 16385),
+        ("modes", 0),
+        ("path_layers", -3),
+        ("lane_dilations", 7),
+        ("tcn_dilations", (1, 1 << 40, 9)),
+        ("heads", True),
+    ],
+)
+def test_architecture_sizes_outside_their_ranges_name_the_field(field: str, value: object) -> None:
+    # Once, such a configuration allocated until std::bad_alloc; now it is refused before any
+    # module is built, with the range of docs/export-format.md (the engine's own table).
+    lo, hi = ARCHITECTURE_RANGES[field]
+    with pytest.raises(ValueError, match=rf"ModelConfig: {field} = .* is outside {lo}\.\.{hi}"):
+        ModelConfig(**{field: value})  # type: ignore[arg-type]
+
+
+def test_architecture_ranges_are_the_documented_ones_and_hold_the_presets() -> None:
+    # The table the trainer and the Rust loader check (one definition) is the one
+    # docs/export-format.md lists, and every preset lies inside it.
+    doc = (REPO / "docs" / "export-format.md").read_text()
+    documented = {}
+    for names, lo, hi in re.findall(
+        r"^\| (`\w+`(?:, `\w+`)*) \| (?:three values, each )?(\d+)\.\.=(\d+)", doc, re.M
+    ):
+        for name in re.findall(r"`(\w+)`", names):
+            documented[name] = (int(lo), int(hi))
+    assert documented == ARCHITECTURE_RANGES
+    for name in ("paper", "small", "tiny"):
+        c = config_from_preset(name)
+        for field, (lo, hi) in ARCHITECTURE_RANGES.items():
+            values = c.tcn_dilations if field == "tcn_dilations" else (getattr(c, field),)
+            assert all(lo <= v <= hi for v in values), (name, field)
 
 
 def _batch(mode: str, indices: range, **kw: object) -> dict:
@@ -127,6 +167,31 @@ def test_loss_hand_computed() -> None:
     # A trajectory actor carries no loss.
     batch["actor_kind"][0] = 2
     assert trajectory_loss(pred, batch).actors == 0
+
+
+def test_rank_shares_of_the_batch_counts_give_the_whole_batchs_gradient() -> None:
+    # DDP averages gradients over ranks. With each rank dividing by its share of the whole
+    # batch's counts (loss_counts all-reduced, / world), the averaged gradient is that of the
+    # SPEC 5 loss of the whole batch; dividing by each rank's own counts is not (the scenes
+    # differ in valid steps). Two "ranks" here: the first 2 and the last 3 real scenes.
+    torch.manual_seed(0)
+    model = CoopTrajNet(config_from_preset("tiny"))
+    ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", seed=1)
+    parts = [cooptraj.to_torch(ds.batch(idx)) for idx in ([0, 1], [2, 3, 4])]
+    whole = cooptraj.to_torch(ds.batch([0, 1, 2, 3, 4]))
+
+    def grads(loss: torch.Tensor) -> torch.Tensor:
+        model.zero_grad()
+        loss.backward()
+        return torch.cat([p.grad.flatten() for p in model.parameters() if p.grad is not None])
+
+    want = grads(trajectory_loss(model(whole), whole).total)
+    counts = sum(loss_counts(b) for b in parts) / 2
+    totals = (float(counts[0]), float(counts[1]))
+    ranks = [grads(trajectory_loss(model(b), b, totals).total) for b in parts]
+    assert torch.allclose((ranks[0] + ranks[1]) / 2, want, rtol=1e-4, atol=1e-6)
+    own = [grads(trajectory_loss(model(b), b).total) for b in parts]
+    assert not torch.allclose((own[0] + own[1]) / 2, want, rtol=1e-3, atol=1e-5)
 
 
 def test_metrics_hand_computed() -> None:

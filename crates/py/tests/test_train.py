@@ -220,6 +220,15 @@ def test_bad_input_fails_before_training(
     _fails_before_training(
         tmp_path, ["--config", str(bad), *FIXTURE_DATA], TrainSetupError, str(bad), "widht"
     )
+    huge = tmp_path / "huge.json"
+    huge.write_text('{"d": 32, "heads": 2, "head_dim": 16, "lane_layers": 1099511627776}')
+    _fails_before_training(  # once std::bad_alloc while building the modules
+        tmp_path, ["--config", str(huge), *FIXTURE_DATA], TrainSetupError, str(huge), "lane_layers"
+    )
+    for threads in ("-1", "1025"):
+        _fails_before_training(
+            tmp_path, [*FIXTURE_DATA, "--threads", threads], TrainSetupError, "--threads"
+        )
     _fails_before_training(
         tmp_path,
         ["--resume", str(tiny_checkpoint), "--preset", "small"],

@@ -64,7 +64,15 @@ def csr_from_coo(
     rows: "np.ndarray", cols: "np.ndarray", n_rows: int
 ) -> Tuple["np.ndarray", "np.ndarray"]:
     """The int64 CSR (``ptr`` [n_rows + 1], ``cols``) of the 0/1 pattern with entries
-    ``(rows[i], cols[i])``; a row keeps its entries in input order. Rows outside
-    ``[0, n_rows)`` raise ``ArgumentError``."""
+    ``(rows[i], cols[i])``; a row keeps its entries in input order. ``n_rows`` in
+    ``0..=2**26``; it, or rows outside ``[0, n_rows)``, otherwise raise ``ArgumentError``."""
+
+def resolve_threads(threads: int) -> int:
+    """A user's thread count: 0..=1024, 0 = all cores, capped at the cores; else ArgumentError."""
+    ...
+
+def architecture_ranges() -> List[Tuple[str, int, int]]:
+    """``(field, min, max)`` of every sized architecture field (the Rust engine's table)."""
+    ...
 
 def _panic_for_tests() -> None: ...

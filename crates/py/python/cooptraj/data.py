@@ -53,13 +53,6 @@ PathLike = Union[str, "os.PathLike[str]"]
 _STRING_ARRAYS = ("actor_ids", "scene_names", "cities")
 
 
-def _default_threads() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
 def _with_numpy_strings(arrays: Dict[str, Any]) -> Dict[str, Any]:
     for key in _STRING_ARRAYS:
         if key in arrays:
@@ -184,15 +177,16 @@ class ArgoverseDataset:
         return self._native.scene_paths()
 
     def batch(self, indices: Iterable[int], threads: Optional[int] = None) -> Sample:
-        """Builds and collates the graphs of ``indices`` in Rust (``threads`` defaults to the
-        cores this process may use). Bit-identical for any thread count."""
+        """Builds and collates the graphs of ``indices`` in Rust on ``threads`` threads (0..=1024;
+        default and 0: the cores this process may use; capped at them). Bit-identical for any
+        thread count."""
         idx = [int(i) for i in indices]
         n = len(self)
         for i in idx:
             if not 0 <= i < n:
                 raise IndexError(f"index {i} is out of range for {n} scenes")
         return _with_numpy_strings(
-            self._native.batch(idx, _default_threads() if threads is None else int(threads))
+            self._native.batch(idx, 0 if threads is None else threads)
         )
 
     def loader(self, batch_size: int = 64, **options: Any) -> "BatchLoader":

@@ -32,13 +32,15 @@ class Engine:
     by the Rust engine: weights memory-mapped and checked tensor by tensor against the
     architecture, so a bad file raises :class:`~cooptraj.errors.WeightsError` naming the tensor.
 
-    ``threads`` (at least 1) spreads the scenes of a batch over a thread pool (a scene per
-    thread), or splits a single graph's matmuls over it; the result does not depend on it.
+    ``threads`` (0..=1024; 0 means every core, and a count above the cores is capped at them)
+    spreads the scenes of a batch over a thread pool (a scene per thread), or splits a single
+    graph's matmuls over it; the result does not depend on it. Outside the range, or not an
+    integer: :class:`~cooptraj.errors.ArgumentError` naming ``threads``.
     :meth:`predict` equals ``cooptraj.load_model(path)(batch)`` within 1e-4 relative
     (``tests/test_engine.py``)."""
 
     def __init__(self, path: Union[str, "os.PathLike[str]"], threads: int = 1) -> None:
-        self._native = _native.Engine(os.fspath(path), int(threads))
+        self._native = _native.Engine(os.fspath(path), threads)
         self.path = os.fspath(path)
 
     @property

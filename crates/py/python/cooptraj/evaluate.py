@@ -19,7 +19,10 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
+from . import _native
 from .atomic_io import write_text_atomic
+from .errors import ArgumentError
+from .provenance import portable_path
 from .eval_configs import (
     BASELINE_CONFIG,
     METRIC_COLUMNS,
@@ -38,13 +41,6 @@ __all__ = ["main", "format_table", "per_scene_csv", "table_csv", "table_markdown
 TableRow = Tuple[EvalConfig, Dict[str, float]]
 
 
-def _default_threads() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
 def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog="python -m cooptraj.evaluate",
@@ -59,7 +55,12 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--generator-seed", type=int, default=0, metavar="S")
     p.add_argument("--out", type=Path, required=True, help="output folder (created)")
     p.add_argument("--batch-size", type=int, default=32)
-    p.add_argument("--threads", type=int, default=None, help="default: the usable cores")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        help="0..1024, default 0: the usable cores; capped at the cores",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the cooperative draws")
     p.add_argument(
         "--max-scenes", type=int, default=None, metavar="N", help="evaluate only the first N scenes"
@@ -83,7 +84,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
         p.error("give either --data DIR --maps DIR or --synthetic N")
     if args.data is not None and args.maps is None:
         p.error("--data needs --maps")
-    for name in ("batch_size", "synthetic", "max_scenes", "threads"):
+    for name in ("batch_size", "synthetic", "max_scenes"):
         v = getattr(args, name)
         if v is not None and v < 1:
             p.error(f"--{name.replace('_', '-')} must be at least 1")
@@ -93,6 +94,10 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
         config_by_name(args.plot_config)
     except ValueError as e:
         p.error(str(e))
+    try:
+        args.threads = _native.resolve_threads(args.threads)
+    except ArgumentError as e:
+        p.error(f"--threads: {e}")
     return args
 
 
@@ -207,7 +212,7 @@ def _eval_json(
     """What was evaluated (no timestamps, so equal inputs give equal files)."""
 
     def path(p: Optional[Path]) -> Optional[str]:
-        return None if p is None else os.fspath(p)
+        return None if p is None else portable_path(p)
 
     info = {
         "model": path(args.model),
@@ -247,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
 
     import torch
 
-    threads = args.threads or _default_threads()
+    threads = args.threads
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)  # restored after, for callers in the same process
     try:

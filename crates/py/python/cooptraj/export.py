@@ -45,6 +45,7 @@ from .checkpoint import CheckpointError  # noqa: E402
 from .checkpoint import load_model as load_checkpoint_model  # noqa: E402
 from .nn.config import ModelConfig  # noqa: E402
 from .nn.model import NOW_STEP, CoopTrajNet  # noqa: E402
+from .provenance import portable_config  # noqa: E402
 
 __all__ = [
     "EXPORT_FORMAT",
@@ -250,6 +251,17 @@ def _jsonable(value: Any) -> Any:
     return str(value)
 
 
+def _portable_training(training: Optional[Mapping[str, Any]]) -> Dict[str, Any]:
+    """``model.json``'s ``training``: the given entry (default: nothing known), its
+    configuration's paths relative to the current folder (:mod:`cooptraj.provenance`)."""
+    if training is None:
+        return {"config": {}, "step": None, "samples_seen": None}
+    out = dict(training)
+    if isinstance(out.get("config"), Mapping):
+        out["config"] = portable_config(out["config"])
+    return out
+
+
 def _sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -318,11 +330,7 @@ def export_model(
             for name, t in weights.items()
         },
         "parameters": sum(t.numel() for t in weights.values()),
-        "training": _jsonable(
-            dict(training)
-            if training is not None
-            else {"config": {}, "step": None, "samples_seen": None}
-        ),
+        "training": _jsonable(_portable_training(training)),
         "source": _jsonable(dict(source or {})),
     }
     out.mkdir(parents=True, exist_ok=True)

@@ -4,7 +4,7 @@ index, over the predicted actors of a batch."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Optional, Tuple
 
 import torch
 import torch.nn.functional as F
@@ -12,7 +12,7 @@ from torch import Tensor
 
 from .nn.model import Prediction
 
-__all__ = ["LossTerms", "best_mode", "predicted_actors", "trajectory_loss"]
+__all__ = ["LossTerms", "best_mode", "loss_counts", "predicted_actors", "trajectory_loss"]
 
 #: ``actor_kind`` of trajectory actors (their future is given, not predicted).
 TRAJECTORY_KIND = 2
@@ -47,11 +47,27 @@ def best_mode(traj: Tensor, gt: Tensor, valid: Tensor) -> Tensor:
     return torch.linalg.vector_norm(end_pred - end_gt, dim=2).argmin(dim=1)
 
 
-def trajectory_loss(pred: Prediction, batch: Mapping[str, Tensor]) -> LossTerms:
+def loss_counts(batch: Mapping[str, Tensor]) -> Tensor:
+    """``[valid steps, predicted actors]`` of ``batch`` (float64, on its device): what
+    :func:`trajectory_loss` divides by. Under DDP the ranks all-reduce them, so that each rank
+    divides by its share of the whole batch's counts (SPEC 5 is per batch, not per rank)."""
+    keep = predicted_actors(batch)
+    steps = batch["gt_valid"][keep].sum()
+    return torch.stack([steps, keep.sum()]).to(torch.float64)
+
+
+def trajectory_loss(
+    pred: Prediction, batch: Mapping[str, Tensor], totals: Optional[Tuple[float, float]] = None
+) -> LossTerms:
     """SPEC 5: ``L_pos`` = SmoothL1 (beta 1, summed over x and y) of the best mode over valid
     steps, summed over predicted actors and divided by their valid steps; ``L_cls`` =
     cross-entropy of the logits against the best mode, averaged over predicted actors. A batch
-    with no predicted actor gives zero losses (still connected to the graph)."""
+    with no predicted actor gives zero losses (still connected to the graph).
+
+    ``totals`` = (valid steps, predicted actors) to divide by instead of this batch's own: under
+    DDP, where the gradients are averaged over ``world`` ranks, each rank passes the whole
+    batch's :func:`loss_counts` divided by ``world``; the averaged gradient is then the one of
+    the whole batch's loss."""
     keep = predicted_actors(batch)
     traj, logits = pred.traj[keep], pred.logits[keep]
     gt, valid = batch["gt_future"][keep], batch["gt_valid"][keep]
@@ -63,6 +79,7 @@ def trajectory_loss(pred: Prediction, batch: Mapping[str, Tensor]) -> LossTerms:
     best = traj[torch.arange(n, device=traj.device), m]  # [n, H, 2]
     per_step = F.smooth_l1_loss(best, gt, beta=1.0, reduction="none").sum(dim=2)  # [n, H]
     steps = int(valid.sum())
-    pos = (per_step * valid).sum() / steps
-    cls = F.cross_entropy(logits, m)
+    step_total, actor_total = (steps, n) if totals is None else totals
+    pos = (per_step * valid).sum() / step_total
+    cls = F.cross_entropy(logits, m, reduction="sum") / actor_total
     return LossTerms(pos + cls, pos, cls, n, steps)

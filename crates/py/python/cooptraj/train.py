@@ -20,9 +20,10 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
+from . import _native
 from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
 from .ddp import environment
-from .errors import CooptrajError
+from .errors import ArgumentError, CooptrajError
 from .nn.config import PRESETS, ModelConfig, config_from_preset
 from .train_data import DataError, SceneFolder, fixed_subset, split_scenes
 from .train_loop import CHECKPOINT_NAME, RunSpec, TrainResult, train
@@ -96,7 +97,11 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=int, help="model init, epoch order and cooperative draws")
     r = p.add_argument_group("resources")
     r.add_argument("--device", choices=("cpu", "cuda"), help="default cpu")
-    r.add_argument("--threads", type=int, help="torch and loader threads (default: the cores)")
+    r.add_argument(
+        "--threads",
+        type=int,
+        help="torch and loader threads, 0..1024 (default 0: the cores), capped at the cores",
+    )
     r.add_argument(
         "--workers", type=int, help="0: Rust batches in a thread (default); N: DataLoader workers"
     )
@@ -182,7 +187,7 @@ def _model_config(a: Dict[str, Any]) -> ModelConfig:
 
 
 def _check_positive(a: Dict[str, Any]) -> None:
-    for key in ("steps", "batch_size", "threads"):
+    for key in ("steps", "batch_size"):
         if a[key] is not None and a[key] < 1:
             raise TrainSetupError(f"--{key.replace('_', '-')} must be >= 1, got {a[key]}")
     for key in ("workers", "val_every", "ckpt_every"):
@@ -192,6 +197,16 @@ def _check_positive(a: Dict[str, Any]) -> None:
         raise TrainSetupError(f"--val-scenes must be >= 1, got {a['val_scenes']}")
     if not a["lr"] > 0:
         raise TrainSetupError(f"--lr must be > 0, got {a['lr']}")
+
+
+def _threads(requested: Optional[int], local_world: int) -> int:
+    """``--threads``: 0..=1024 (0 or unset: the usable cores, shared between the local ranks),
+    capped at the cores (``cooptraj._native.resolve_threads``, as the CLI and the engine)."""
+    try:
+        threads = _native.resolve_threads(requested or 0)
+    except ArgumentError as e:
+        raise TrainSetupError(f"--threads: {e}") from None
+    return threads if requested else max(1, threads // local_world)
 
 
 def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
@@ -205,8 +220,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     a = _resolve_args(given, state)
     _check_positive(a)
     d = environment()
-    if a["threads"] is None:
-        a["threads"] = max(1, len(os.sched_getaffinity(0)) // d.local_world)
+    a["threads"] = _threads(a["threads"], d.local_world)
     if a["device"] == "cuda":
         import torch
 

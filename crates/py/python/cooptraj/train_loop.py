@@ -22,7 +22,7 @@ import torch
 from .checkpoint import save_checkpoint
 from .data import ArgoverseDataset
 from .ddp import Dist, init_distributed, shutdown_distributed, sum_over_ranks
-from .loss import trajectory_loss
+from .loss import loss_counts, trajectory_loss
 from .nn.config import ModelConfig
 from .nn.model import CoopTrajNet
 from .train_data import SceneFolder, epoch_batches, iterate_batches
@@ -215,7 +215,11 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
             try:
                 for batch in it:
                     lr = optimizer.param_groups[0]["lr"]
-                    terms = trajectory_loss(net(batch), batch)
+                    totals = None
+                    if d.enabled:  # SPEC 5 divides by the whole batch's counts, not a rank's
+                        counts = sum_over_ranks(loss_counts(batch), d) / d.world
+                        totals = (float(counts[0]), float(counts[1]))
+                    terms = trajectory_loss(net(batch), batch, totals)
                     optimizer.zero_grad(set_to_none=True)
                     terms.total.backward()
                     optimizer.step()

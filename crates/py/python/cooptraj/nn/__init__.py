@@ -1,9 +1,17 @@
 """The network of SPEC section 4 in PyTorch + PyG: configuration, layers and the model."""
 
-from .config import FUSION_MODULES, MODULE_ORDER, PRESETS, ModelConfig, config_from_preset
+from .config import (
+    ARCHITECTURE_RANGES,
+    FUSION_MODULES,
+    MODULE_ORDER,
+    PRESETS,
+    ModelConfig,
+    config_from_preset,
+)
 from .model import CoopTrajNet, Prediction, count_parameters
 
 __all__ = [
+    "ARCHITECTURE_RANGES",
     "FUSION_MODULES",
     "MODULE_ORDER",
     "PRESETS",

@@ -10,7 +10,9 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Tuple, Union
 
-__all__ = ["FUSION_MODULES", "MODULE_ORDER", "ModelConfig", "PRESETS", "config_from_preset"]
+from .. import _native
+
+__all__ = ["ARCHITECTURE_RANGES", "FUSION_MODULES", "MODULE_ORDER", "ModelConfig", "PRESETS", "config_from_preset"]
 
 #: The fusion modules (GATv2 source -> target), named as the edge arrays ``edge_<name>``.
 FUSION_MODULES: Tuple[str, ...] = ("l2p", "p2a", "a2l", "t2l", "l2a", "a2a", "t2a")
@@ -19,12 +21,20 @@ MODULE_ORDER: Tuple[str, ...] = ("l2p", "p2p", "p2a", "a2l", "l2l", "t2l", "l2a"
 #: What the Baseline (SPEC 4.7) keeps: no module that reads a path or a trajectory.
 BASELINE_MODULES: Tuple[str, ...] = ("a2l", "l2l", "l2a", "a2a")
 
+#: The inclusive range of every sized field, ``{field: (min, max)}``; for ``tcn_dilations``, of
+#: each of its three values. The Rust engine's own table (``infer::architecture::RANGES``), so
+#: that the trainer builds exactly the networks the engine loads; listed in docs/export-format.md.
+ARCHITECTURE_RANGES: Dict[str, Tuple[int, int]] = {
+    name: (lo, hi) for name, lo, hi in _native.architecture_ranges()
+}
+
 PathLike = Union[str, "os.PathLike[str]"]
 
 
 @dataclass(frozen=True)
 class ModelConfig:
-    """Every architecture parameter of the network. Units: features, steps, modes.
+    """Every architecture parameter of the network. Units: features, steps, modes. Each sized
+    field lies in its :data:`ARCHITECTURE_RANGES` range (checked before anything is built).
 
     ``d`` is the node feature width; ``heads * head_dim`` must equal ``d`` (GATv2 heads are
     concatenated). ``modules`` is the subset of :data:`MODULE_ORDER` that runs, in that order;
@@ -63,20 +73,17 @@ class ModelConfig:
         def bad(msg: str) -> None:
             raise ValueError(f"ModelConfig: {msg}")
 
-        for name in ("d", "heads", "head_dim", "head_width", "modes"):
-            if getattr(self, name) < 1:
-                bad(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not isinstance(self.tcn_dilations, (list, tuple)) or len(self.tcn_dilations) != 3:
+            bad(f"tcn_dilations must be three ints, got {self.tcn_dilations!r}")
+        for name, (lo, hi) in ARCHITECTURE_RANGES.items():
+            values = self.tcn_dilations if name == "tcn_dilations" else (getattr(self, name),)
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                    bad(f"{name} = {v!r} is outside {lo}..{hi} (docs/export-format.md)")
         if self.heads * self.head_dim != self.d:
             bad(f"heads * head_dim = {self.heads * self.head_dim} must equal d = {self.d}")
         if self.d % 2:
             bad(f"d must be even (the TCN's first width is d / 2), got {self.d}")
-        for name in ("lane_layers", "path_layers", "fusion_layers"):
-            if getattr(self, name) < 1:
-                bad(f"{name} must be >= 1")
-        if not 1 <= self.lane_dilations <= 6 or not 1 <= self.path_dilations <= 4:
-            bad("lane_dilations must be in 1..6 and path_dilations in 1..4 (the builder's levels)")
-        if len(self.tcn_dilations) != 3 or any(k < 1 for k in self.tcn_dilations):
-            bad(f"tcn_dilations must be three positive ints, got {self.tcn_dilations}")
         unknown = [m for m in self.modules if m not in MODULE_ORDER]
         if unknown:
             bad(f"unknown modules {unknown}; known: {list(MODULE_ORDER)}")

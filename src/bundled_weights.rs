@@ -1,0 +1,120 @@
+//! The weights `predict` and `mcap predict` use without `--weights`: the bundled `small` network
+//! trained on synthetic scenes only (`models/small-synth-v2`, docs/results.md), compiled into
+//! the binary, so that a `cooptraj` installed with `cargo install --path .` or copied to another
+//! machine finds its default anywhere. `$COOPTRAJ_WEIGHTS`, when set, names another export
+//! folder as the default.
+
+use std::path::{Path, PathBuf};
+
+use infer::export::Export;
+use infer::Model;
+
+use crate::CliError;
+
+/// The bundled export's name, as outputs and messages show it.
+pub const BUNDLED_NAME: &str = "small-synth-v2";
+
+/// The environment variable naming the default export folder instead of the bundled one.
+pub const WEIGHTS_VAR: &str = "COOPTRAJ_WEIGHTS";
+
+/// Bytes aligned to 8, so that the embedded weights are read in place as f32.
+#[repr(C, align(8))]
+struct Aligned<T: ?Sized>(T);
+
+static WEIGHTS: &Aligned<[u8]> = &Aligned(*include_bytes!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/models/small-synth-v2/model.safetensors"
+)));
+static MODEL_JSON: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/models/small-synth-v2/model.json"
+));
+
+/// A loaded network and how to name it: the folder as given, or the bundled export's name.
+pub struct Weights {
+    pub model: Model,
+    /// The export folder, or `bundled:small-synth-v2`.
+    pub label: String,
+    /// Whether these are the bundled weights (trained on synthetic scenes only).
+    pub bundled: bool,
+}
+
+/// The network of `--weights DIR`, else of `$COOPTRAJ_WEIGHTS`, else the bundled one; every
+/// export is checked as [`Export::open`] checks it (the bundled one too).
+pub fn load(arg: Option<&Path>) -> Result<Weights, CliError> {
+    let dir = arg
+        .map(Path::to_path_buf)
+        .or_else(|| std::env::var_os(WEIGHTS_VAR).map(PathBuf::from));
+    match dir {
+        Some(dir) => {
+            let model = Model::load(&dir).map_err(|source| CliError::Weights {
+                path: dir.clone(),
+                source,
+            })?;
+            Ok(Weights {
+                model,
+                label: dir.display().to_string(),
+                bundled: false,
+            })
+        }
+        None => {
+            let export =
+                Export::from_static(&format!("bundled {BUNDLED_NAME}"), MODEL_JSON, &WEIGHTS.0)?;
+            Ok(Weights {
+                model: Model::from_export(&export)?,
+                label: format!("bundled:{BUNDLED_NAME}"),
+                bundled: true,
+            })
+        }
+    }
+}
+
+impl Weights {
+    /// One line for stderr: which weights, their size, and for the bundled ones what they were
+    /// trained on.
+    pub fn describe(&self) -> String {
+        let arch = &self.model.architecture;
+        let mut line = format!(
+            "weights {} ({} parameters, d = {}{})",
+            self.label,
+            arch.parameter_count(),
+            arch.d,
+            if arch.baseline { ", Baseline" } else { "" }
+        );
+        if self.bundled {
+            line.push_str(
+                "; the bundled small network was trained on synthetic scenes only: pass --weights \
+                 (or set COOPTRAJ_WEIGHTS) for a network trained on your data",
+            );
+        }
+        line
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_export_is_the_bundled_folder_read_in_place() {
+        // The truth: the folder in the repository, opened from disk.
+        let from_disk = Export::open(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/models/small-synth-v2"
+        ))
+        .unwrap();
+        let embedded = Export::from_static("bundled", MODEL_JSON, &WEIGHTS.0).unwrap();
+        assert_eq!(embedded.architecture, from_disk.architecture);
+        for t in from_disk.tensors() {
+            assert_eq!(
+                embedded.tensor(&t.name).unwrap(),
+                from_disk.tensor(&t.name).unwrap()
+            );
+            assert!(
+                embedded.weights(&t.name).unwrap().is_mapped(),
+                "{} copied",
+                t.name
+            );
+        }
+    }
+}
