@@ -13,7 +13,14 @@ import torch
 from conftest import MAPS, REPO, SCENES
 from cooptraj.loss import best_mode, loss_counts, trajectory_loss
 from cooptraj.metrics import aoi_errors, summarise
-from cooptraj.nn import ARCHITECTURE_RANGES, CoopTrajNet, ModelConfig, Prediction, config_from_preset, count_parameters
+from cooptraj.nn import (
+    ARCHITECTURE_RANGES,
+    CoopTrajNet,
+    ModelConfig,
+    Prediction,
+    config_from_preset,
+    count_parameters,
+)
 
 
 def test_parameter_counts_follow_section_4() -> None:
@@ -183,7 +190,12 @@ def test_rank_shares_of_the_batch_counts_give_the_whole_batchs_gradient() -> Non
     def grads(loss: torch.Tensor) -> torch.Tensor:
         model.zero_grad()
         loss.backward()
-        return torch.cat([p.grad.flatten() for p in model.parameters() if p.grad is not None])
+        return torch.cat(
+            [
+                torch.zeros(p.numel()) if p.grad is None else p.grad.flatten()
+                for p in model.parameters()
+            ]
+        )
 
     want = grads(trajectory_loss(model(whole), whole).total)
     counts = sum(loss_counts(b) for b in parts) / 2

@@ -185,9 +185,7 @@ class ArgoverseDataset:
         for i in idx:
             if not 0 <= i < n:
                 raise IndexError(f"index {i} is out of range for {n} scenes")
-        return _with_numpy_strings(
-            self._native.batch(idx, 0 if threads is None else threads)
-        )
+        return _with_numpy_strings(self._native.batch(idx, 0 if threads is None else threads))
 
     def loader(self, batch_size: int = 64, **options: Any) -> "BatchLoader":
         """An iterable over batches built by :meth:`batch` in a background thread, ahead of the

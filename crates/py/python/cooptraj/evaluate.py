@@ -22,7 +22,6 @@ from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 from . import _native
 from .atomic_io import write_text_atomic
 from .errors import ArgumentError
-from .provenance import portable_path
 from .eval_configs import (
     BASELINE_CONFIG,
     METRIC_COLUMNS,
@@ -31,6 +30,7 @@ from .eval_configs import (
     EvalConfig,
     config_by_name,
 )
+from .provenance import portable_path
 
 if TYPE_CHECKING:  # pragma: no cover
     from .eval_run import ConfigResult

@@ -12,7 +12,14 @@ from typing import Any, Dict, Mapping, Tuple, Union
 
 from .. import _native
 
-__all__ = ["ARCHITECTURE_RANGES", "FUSION_MODULES", "MODULE_ORDER", "ModelConfig", "PRESETS", "config_from_preset"]
+__all__ = [
+    "ARCHITECTURE_RANGES",
+    "FUSION_MODULES",
+    "MODULE_ORDER",
+    "ModelConfig",
+    "PRESETS",
+    "config_from_preset",
+]
 
 #: The fusion modules (GATv2 source -> target), named as the edge arrays ``edge_<name>``.
 FUSION_MODULES: Tuple[str, ...] = ("l2p", "p2a", "a2l", "t2l", "l2a", "a2a", "t2a")
