@@ -123,16 +123,31 @@ impl LogWriter {
         self.write(topic, schema, "json", time, time, &data)
     }
 
-    /// Finishes the log (summary, index) and renames it into place.
+    /// Finishes the log (summary, index), flushes and syncs it, and renames it into place. On
+    /// any error on the way the temporary file is removed: nothing is left behind, under the
+    /// target name or beside it.
     pub fn finish(mut self) -> Result<PathBuf> {
-        let mut writer = self.writer.take().expect("finished once");
+        let writer = self.writer.take().expect("finished once");
+        let result = self.finish_writer(writer);
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+        result.map(|()| self.target.clone())
+    }
+
+    fn finish_writer(&self, mut writer: mcap::Writer<BufWriter<File>>) -> Result<()> {
         writer.finish().map_err(|e| mcap_error(&self.temp, e))?;
-        drop(writer);
-        std::fs::rename(&self.temp, &self.target).map_err(|source| Error::Io {
-            path: self.target.clone(),
-            source,
-        })?;
-        Ok(self.target.clone())
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| Error::Io { path, source }
+        };
+        let file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| io(&self.temp)(e.into_error()))?;
+        file.sync_all().map_err(io(&self.temp))?;
+        drop(file);
+        std::fs::rename(&self.temp, &self.target).map_err(io(&self.target))
     }
 }
 
@@ -152,5 +167,57 @@ pub(crate) fn mcap_error(path: &Path, e: mcap::McapError) -> Error {
     Error::Mcap {
         path: path.to_path_buf(),
         detail: e.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_files(dir: &Path) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect()
+    }
+
+    #[test]
+    fn a_failed_rename_leaves_no_temporary_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("log.mcap");
+        let mut w = LogWriter::create(&target).unwrap();
+        let schema = SchemaSpec::json("x.Any", "{}");
+        w.write_json("/a", &schema, 1, &serde_json::json!({}))
+            .unwrap();
+        // The target becomes a non-empty folder before the rename: the rename must fail.
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("keep"), b"x").unwrap();
+        let err = w.finish().unwrap_err().to_string();
+        assert!(err.contains("log.mcap"), "{err}");
+        assert_eq!(temp_files(tmp.path()), Vec::<String>::new());
+        assert!(target.join("keep").is_file(), "the folder is untouched");
+    }
+
+    #[test]
+    fn a_finished_log_is_complete_under_the_target_name_only() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("log.mcap");
+        let mut w = LogWriter::create(&target).unwrap();
+        let schema = SchemaSpec::json("x.Any", "{}");
+        w.write_json("/a", &schema, 7, &serde_json::json!({"k": 1}))
+            .unwrap();
+        assert_eq!(w.finish().unwrap(), target);
+        assert_eq!(temp_files(tmp.path()), Vec::<String>::new());
+        let bytes = std::fs::read(&target).unwrap();
+        let messages: Vec<_> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .collect();
+        assert_eq!(messages.len(), 1);
+        assert_eq!(
+            (messages[0].log_time, &messages[0].data[..]),
+            (7, &b"{\"k\":1}"[..])
+        );
     }
 }
