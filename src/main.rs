@@ -2,6 +2,7 @@
 //! and prints or writes the result; no logic lives here (`predict` in [`predict`]).
 
 mod mcap_cmd;
+mod output_check;
 mod predict;
 
 use std::path::{Path, PathBuf};
@@ -253,6 +254,7 @@ fn main() -> ExitCode {
                 coop,
                 out,
             } => (|| {
+                output_check::check_mcap_convert(&input, &maps, coop.coop.as_deref(), &out)?;
                 let coop = coop_source(coop)?;
                 let files = scene_files(std::slice::from_ref(&input))?;
                 mcap_cmd::convert(&files, &maps, &coop, &out)
@@ -310,7 +312,14 @@ fn main() -> ExitCode {
                 epoch,
             };
             let threads = threads.unwrap_or_else(default_threads);
-            run_graph(&input, &maps, out.as_deref(), &sampling, time, threads).map_err(Into::into)
+            match out.as_deref().filter(|_| !time) {
+                Some(out) => output_check::check_graph(&input, &maps, out),
+                None => Ok(()),
+            }
+            .and_then(|()| {
+                run_graph(&input, &maps, out.as_deref(), &sampling, time, threads)
+                    .map_err(Into::into)
+            })
         }
     };
     match result {

@@ -29,6 +29,7 @@ pub fn convert(
 }
 
 pub fn predict(input: &Path, weights: &Path, maps: &Path, out: &Path) -> Result<(), CliError> {
+    crate::output_check::check_mcap_predict(input, weights, maps, out)?;
     let model = Model::load(weights).map_err(|source| CliError::Weights {
         path: weights.to_path_buf(),
         source,
