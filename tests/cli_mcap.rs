@@ -214,3 +214,44 @@ fn an_output_that_cannot_be_written_fails_before_the_pass() {
     assert_eq!(temporaries(tmp.path()), Vec::<String>::new());
     assert_eq!(temporaries(&dir), Vec::<String>::new());
 }
+
+#[test]
+fn convert_refuses_the_messages_predict_refuses() {
+    let (scenes, maps) = fixture_dirs();
+    let tmp = tempfile::tempdir().unwrap();
+    let coop = tmp.path().join("coop.json");
+    std::fs::write(
+        &coop,
+        r#"{"format": "cooptraj-coop", "version": 1, "messages": [
+            {"track_id": "nobody", "kind": "path", "points": [[0, 0], [1, 1]]}]}"#,
+    )
+    .unwrap();
+    let scene = scenes.join("1.csv");
+    let predict = cooptraj(&[
+        "predict",
+        s(&scene),
+        "--maps",
+        s(&maps),
+        "--coop",
+        s(&coop),
+        "--out",
+        s(&tmp.path().join("p")),
+    ]);
+    let out = tmp.path().join("drive.mcap");
+    let convert = cooptraj(&[
+        "mcap",
+        "convert",
+        s(&scene),
+        "--maps",
+        s(&maps),
+        "--coop",
+        s(&coop),
+        "-o",
+        s(&out),
+    ]);
+    let want = "no track \"nobody\" in scene 1";
+    assert_fails(&predict, &[want, "coop.json"]);
+    assert_fails(&convert, &[want, "coop.json", "1.csv"]);
+    assert!(!out.exists());
+    assert_eq!(temporaries(tmp.path()), Vec::<String>::new());
+}

@@ -9,9 +9,9 @@ use graph_build::argoverse1::csv::read_scene;
 use graph_build::coop::messages::CoopMessage;
 use graph_build::coop::source::CoopSource;
 use graph_build::dataset::scene_rng;
-use graph_build::graph::build::simulated_messages;
+use graph_build::graph::build::{given_actors, simulated_messages};
 use graph_build::scene::NOW_STEP;
-use graph_build::{MapDir, Scene};
+use graph_build::{normalize, MapDir, Scene};
 
 use crate::error::{Error, Result};
 use crate::messages::{
@@ -45,6 +45,10 @@ pub(crate) fn input_schemas() -> [SchemaSpec; 3] {
 
 /// Converts `scenes` (CSV files, in order) with the maps of `maps` into the log `out`;
 /// `progress` is called after each scene.
+///
+/// Errors: those of reading a scene or its map; given messages (`coop`) for more than one scene,
+/// or that [`given_actors`] refuses for the scene (a track it does not have or keep), found
+/// before anything is written.
 pub fn convert(
     scenes: &[PathBuf],
     maps: &MapDir,
@@ -52,26 +56,39 @@ pub fn convert(
     out: &Path,
     mut progress: impl FnMut(usize),
 ) -> Result<ConvertReport> {
-    if let CoopSource::Given(_) = coop {
-        if scenes.len() != 1 {
-            return Err(build_error(
-                out,
-                graph_build::Error::InvalidArgument {
-                    name: "coop",
-                    detail: format!(
-                        "given messages are one scene's; {} scenes given",
-                        scenes.len()
-                    ),
-                },
-            ));
+    // Given messages are checked against their scene before anything is written, as `predict`
+    // checks them (`given_actors`).
+    let mut given_scene = match coop {
+        CoopSource::Given(messages) => {
+            let [path] = scenes else {
+                return Err(build_error(
+                    out,
+                    graph_build::Error::InvalidArgument {
+                        name: "coop",
+                        detail: format!(
+                            "given messages are one scene's; {} scenes given",
+                            scenes.len()
+                        ),
+                    },
+                ));
+            };
+            let scene = read_scene(path).map_err(|e| build_error(path, e))?;
+            normalize(&scene)
+                .and_then(|norm| given_actors(&scene, &norm, messages).map(drop))
+                .map_err(|e| build_error(path, e))?;
+            Some(scene)
         }
-    }
+        CoopSource::Simulated(_) => None,
+    };
     let [objects, coop_schema, map_schema] = input_schemas();
     let mut log = LogWriter::create(out)?;
     let mut messages = 0;
     let mut next_start = 0u64;
     for (i, path) in scenes.iter().enumerate() {
-        let scene = read_scene(path).map_err(|e| build_error(path, e))?;
+        let scene = match given_scene.take() {
+            Some(scene) => scene,
+            None => read_scene(path).map_err(|e| build_error(path, e))?,
+        };
         let map = maps.get(&scene.city).map_err(|e| build_error(path, e))?;
         let times = step_times(&scene, next_start);
         let map_file = map

@@ -421,3 +421,40 @@ fn damaged_logs_are_errors_never_panics() {
         }
     }
 }
+
+#[test]
+fn convert_refuses_given_messages_as_predict_does_and_writes_nothing() {
+    use graph_build::argoverse1::csv::read_scene;
+    use graph_build::coop::messages::CoopMessages;
+    use graph_build::graph::build::build_scene_graph_given;
+    let (scenes, maps) = fixtures();
+    let map_dir = MapDir::open(&maps).unwrap();
+    let scene_path = scenes.join("1.csv");
+    let scene = read_scene(&scene_path).unwrap();
+    let map = map_dir.get(&scene.city).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let messages = CoopMessages::parse(
+        r#"{"format": "cooptraj-coop", "version": 1, "messages": [
+            {"track_id": "ghost", "kind": "path", "points": [[0, 0], [1, 1]]}]}"#,
+        "ghost.json",
+    )
+    .unwrap();
+    // What the graph builder (`cooptraj predict --coop`, `mcap predict`) says of them.
+    let want = build_scene_graph_given(&scene, &map, &messages)
+        .unwrap_err()
+        .to_string();
+    assert!(want.contains("no track \"ghost\""), "{want}");
+    let out = tmp.path().join("drive.mcap");
+    let err = convert(
+        std::slice::from_ref(&scene_path),
+        &map_dir,
+        &CoopSource::Given(messages),
+        &out,
+        |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert_eq!(err, format!("{}: {want}", scene_path.display()));
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+    assert!(left.is_empty(), "nothing written: {left:?}");
+}

@@ -106,9 +106,47 @@ pub fn cooperative_parts(
     Ok(actor_parts(scene, norm, &futures, &coop.kinds, &q))
 }
 
+/// The kept actor each given message is for: (actor index in `norm.actors`, message), in the
+/// messages' (track id) order. The one check of given messages against a scene, whatever reads
+/// them: [`given_parts`] (`cooptraj predict --coop`, `mcap predict`) and `mcap convert --coop`
+/// call it before building or writing anything.
+///
+/// Errors: [`Error::CoopMessage`] for a message whose track the scene does not have, or does not
+/// keep (not observed at step 19, or beyond 100 m of the AOI).
+pub fn given_actors<'m>(
+    scene: &Scene,
+    norm: &Normalized,
+    messages: &'m CoopMessages,
+) -> Result<Vec<(usize, &'m CoopMessage)>> {
+    let n = norm.actors.len();
+    messages
+        .by_track
+        .iter()
+        .map(|(track, message)| {
+            let a = (0..n)
+                .find(|&a| scene.track_ids[norm.actors.track[a] as usize].0 == *track)
+                .ok_or_else(|| {
+                    let known = scene.track_ids.iter().any(|t| t.0 == *track);
+                    messages.error(
+                        track,
+                        if known {
+                            "this track is not a kept actor of the scene (not observed at step \
+                             19, or beyond 100 m of the AOI)"
+                                .into()
+                        } else {
+                            format!("no track {track:?} in scene {}", scene.name)
+                        },
+                    )
+                })?;
+            Ok((a, message))
+        })
+        .collect()
+}
+
 /// The actor, path and trajectory arrays of a normalised scene with given messages: a path
 /// message's points (local frame) are the path after the actor's step-19 position, a trajectory
-/// message is resampled at the H steps ([`trajectory_steps`]).
+/// message is resampled at the H steps ([`trajectory_steps`]). Each message's actor is
+/// [`given_actors`]'.
 pub fn given_parts(
     scene: &Scene,
     norm: &Normalized,
@@ -118,22 +156,7 @@ pub fn given_parts(
     let n = norm.actors.len();
     let mut kinds = vec![CoopKind::None; n];
     let mut q: Vec<Option<Vec<[f64; 2]>>> = vec![None; n];
-    for (track, message) in &messages.by_track {
-        let a = (0..n)
-            .find(|&a| scene.track_ids[norm.actors.track[a] as usize].0 == *track)
-            .ok_or_else(|| {
-                let known = scene.track_ids.iter().any(|t| t.0 == *track);
-                messages.error(
-                    track,
-                    if known {
-                        "this track is not a kept actor of the scene (not observed at step 19, \
-                         or beyond 100 m of the AOI)"
-                            .into()
-                    } else {
-                        format!("no track {track:?} in scene {}", scene.name)
-                    },
-                )
-            })?;
+    for (a, message) in given_actors(scene, norm, messages)? {
         let local = |p: [f64; 2]| norm.frame.to_local_f64(p);
         let p0 = futures.of(a)[0];
         let (kind, points) = match message {
