@@ -63,5 +63,15 @@ pub fn predict(input: &Path, weights: &Path, maps: &Path, out: &Path) -> Result<
         report.predictions,
         report.messages
     );
+    let n = &report.not_predicted;
+    println!(
+        "not predicted: {} steps (history < 2 s: {} at the log's start, {} after a gap > 0.15 s, \
+         {} after the time went back; no AGENT: {})",
+        n.total(),
+        n.log_start,
+        n.after_gap,
+        n.after_time_back,
+        n.no_agent
+    );
     Ok(())
 }

@@ -255,3 +255,30 @@ fn convert_refuses_the_messages_predict_refuses() {
     assert!(!out.exists());
     assert_eq!(temporaries(tmp.path()), Vec::<String>::new());
 }
+#[test]
+fn predict_prints_the_steps_it_did_not_predict() {
+    let (_, maps) = fixture_dirs();
+    let tmp = tempfile::tempdir().unwrap();
+    let log = drive(tmp.path());
+    let out = tmp.path().join("out.mcap");
+    let o = cooptraj(&[
+        "mcap",
+        "predict",
+        s(&log),
+        "--maps",
+        s(&maps),
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    // A 50-step scene: steps 19..49 predicted, its first 19 steps lack 2 s of history.
+    assert!(stdout.contains("31 steps predicted"), "{stdout}");
+    assert!(
+        stdout.contains(
+            "not predicted: 19 steps (history < 2 s: 19 at the log's start, 0 after a gap \
+             > 0.15 s, 0 after the time went back; no AGENT: 0)"
+        ),
+        "{stdout}"
+    );
+}

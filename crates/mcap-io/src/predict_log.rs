@@ -1,16 +1,20 @@
 //! `cooptraj mcap predict`: one streaming pass over a drive log. It keeps the last 20 steps of
-//! tracked objects (2 s at 10 Hz), the lane map and the cooperative messages just received;
-//! at every step with 20 steps of history it builds the AGENT-centred graph, predicts every
-//! actor, and writes the predictions and a `foxglove.SceneUpdate` at that step's time. The input
-//! messages are copied into the output, so one file opens in Foxglove with everything.
+//! tracked objects (2 s at 10 Hz), the lane map and the cooperative messages that may still
+//! apply; at every step with 20 steps of history it builds the AGENT-centred graph, predicts
+//! every actor, and writes the predictions and a `foxglove.SceneUpdate` at that step's time. The
+//! input messages are copied into the output, so one file opens in Foxglove with everything.
 //!
-//! Memory is bounded by the window, not the log: the input is memory-mapped and read once, in
-//! file order. A gap of more than 0.15 s between steps starts a new window (a new scene). A
-//! cooperative message applies to the steps within 0.15 s after it was sent (a trajectory's
-//! times are re-based to each step); its track must be one of the window's.
+//! Memory is bounded by the window, not the log: the input is read once, in file order, through
+//! a buffer, one record (or one chunk, decompressed to check its CRC) at a time, and no record or
+//! chunk above [`MAX_RECORD_BYTES`] is read. A gap of more than 0.15 s between steps, or a step
+//! at or before the previous one's time, starts a new window (a new scene). A cooperative
+//! message applies to the steps within 0.15 s after it was sent (a trajectory's times are
+//! re-based to each step), and is forgotten after; its track must be one of the window's. Every
+//! step not predicted is counted, by reason ([`NotPredicted`]).
 
-use std::collections::{BTreeMap, HashSet, VecDeque};
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -21,18 +25,66 @@ use graph_build::scene::{ObjectType, HISTORY_STEPS};
 use graph_build::SceneGraph;
 use graph_build::{City, LaneMap, MapDir, Scene, TrackId};
 use infer::Model;
+use mcap::sans_io::LinearReaderOptions;
 use serde_json::json;
 
 use crate::error::{Error, LogPosition, Result};
 use crate::messages::{CoopMessageJson, LaneMapJson, Time, TrackedObjects};
 use crate::scene_update::scene_update;
 use crate::schemas::*;
-use crate::writer::{mcap_error, LogWriter, SchemaSpec};
+use crate::writer::{LogWriter, SchemaSpec};
 
 /// The longest gap between two steps of one window, nanoseconds.
 const MAX_STEP_GAP_NS: u64 = 150_000_000;
 /// How long a cooperative message applies after it was sent, nanoseconds.
 const COOP_VALID_NS: u64 = 150_000_000;
+/// The largest record, and the largest chunk (compressed or decompressed), the reader holds,
+/// bytes: 256 MiB. A log with a larger one is refused (a clear error naming the limit); the
+/// reader's memory is bounded by it, whatever the log's length.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
+/// Steps (tracked-objects messages) a pass did not predict, by reason. With
+/// [`PredictReport::predictions`] they add up to the log's steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NotPredicted {
+    /// Fewer than 20 steps (2 s) of history since the log's first step.
+    pub log_start: usize,
+    /// Fewer than 20 steps of history since a gap of more than 0.15 s between two steps.
+    pub after_gap: usize,
+    /// Fewer than 20 steps of history since a step at or before the previous step's time (the
+    /// log's time went back).
+    pub after_time_back: usize,
+    /// 2 s of history, but no AGENT at the step to centre the graph on.
+    pub no_agent: usize,
+}
+
+impl NotPredicted {
+    /// Steps not predicted, all reasons.
+    pub fn total(&self) -> usize {
+        self.history() + self.no_agent
+    }
+
+    /// Steps not predicted for lack of 2 s of history.
+    pub fn history(&self) -> usize {
+        self.log_start + self.after_gap + self.after_time_back
+    }
+
+    fn count(&mut self, start: WindowStart) {
+        match start {
+            WindowStart::LogStart => self.log_start += 1,
+            WindowStart::Gap => self.after_gap += 1,
+            WindowStart::TimeBack => self.after_time_back += 1,
+        }
+    }
+}
+
+/// What started the current window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum WindowStart {
+    LogStart,
+    Gap,
+    TimeBack,
+}
 
 /// What [`predict_log`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -43,6 +95,8 @@ pub struct PredictReport {
     pub predictions: usize,
     /// Input messages read.
     pub messages: usize,
+    /// Steps not predicted, by reason.
+    pub not_predicted: NotPredicted,
     /// One line per unknown topic (skipped: copied, not read).
     pub warnings: Vec<String>,
 }
@@ -66,286 +120,66 @@ struct Frame {
     objects: Vec<(String, ObjectType, [f64; 2])>,
 }
 
-/// The state of one pass.
-struct Pass<'a> {
-    input: PathBuf,
-    maps: PathBuf,
-    model: &'a Model,
-    out: LogWriter,
-    report: PredictReport,
+/// What a pass remembers between steps: the window of the last 20 steps, and the latest
+/// cooperative message per track among those that may still apply.
+struct History {
     window: VecDeque<Frame>,
-    lane_map: Option<Arc<LaneMap>>,
-    map_dir: Option<MapDir>,
-    /// The latest message per track: sent at, message, where it was read.
+    /// The latest message per track: sent at (ns), message, where it was read.
     coop: BTreeMap<String, (u64, CoopMessage, LogPosition)>,
-    unknown: HashSet<String>,
-    /// A step whose objects arrived and whose prediction waits for the messages of its time.
-    pending: Option<LogPosition>,
-    schemas: [SchemaSpec; 2],
+    start: WindowStart,
 }
 
-/// Predicts every step of the log `input` with `model` (map references are files of `maps`)
-/// into the log `output`; `progress(messages_read, file_bytes)` after each message, `on_step`
-/// with each step's prediction.
-pub fn predict_log(
-    input: &Path,
-    model: &Model,
-    maps: &Path,
-    output: &Path,
-    mut progress: impl FnMut(usize, u64),
-    mut on_step: impl FnMut(&StepPrediction),
-) -> Result<PredictReport> {
-    let file = File::open(input).map_err(|source| Error::Io {
-        path: input.to_path_buf(),
-        source,
-    })?;
-    // SAFETY: a read-only map; the log must not change while it is read.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|source| Error::Io {
-        path: input.to_path_buf(),
-        source,
-    })?;
-    check_records(input, &map)?;
-    let stream =
-        mcap::MessageStream::new_with_options(&map, mcap::read::Options::ValidateChunkCrcs.into())
-            .map_err(|e| mcap_error(input, e))?;
-    let mut pass = Pass {
-        input: input.to_path_buf(),
-        maps: maps.to_path_buf(),
-        model,
-        out: LogWriter::create(output)?,
-        report: PredictReport {
-            path: output.to_path_buf(),
-            ..PredictReport::default()
-        },
-        window: VecDeque::with_capacity(HISTORY_STEPS + 1),
-        lane_map: None,
-        map_dir: None,
-        coop: BTreeMap::new(),
-        unknown: HashSet::new(),
-        pending: None,
-        schemas: [
-            SchemaSpec::json(PREDICTIONS_SCHEMA, &predictions_schema()),
-            SchemaSpec::json(SCENE_SCHEMA, SCENE_UPDATE_JSON_SCHEMA),
-        ],
-    };
-    let mut last: Option<LogPosition> = None;
-    for message in stream {
-        let message = message.map_err(|e| Error::Mcap {
-            path: input.to_path_buf(),
-            detail: match &last {
-                Some(p) => format!("{e} (after the message on {p})"),
-                None => format!("{e} (before the first message)"),
-            },
-        })?;
-        let position = LogPosition {
-            topic: message.channel.topic.clone(),
-            log_time: message.log_time,
-            sequence: message.sequence,
-        };
-        // A pending step is predicted once the log moves past its time.
-        if let Some(p) = &pass.pending {
-            if message.log_time > p.log_time {
-                let p = pass.pending.take().expect("pending");
-                pass.predict_step(&p, &mut on_step)?;
-            }
-        }
-        pass.handle(&message, &position)?;
-        pass.report.messages += 1;
-        progress(pass.report.messages, map.len() as u64);
-        last = Some(position);
-    }
-    if let Some(p) = pass.pending.take() {
-        pass.predict_step(&p, &mut on_step)?;
-    }
-    let Pass {
-        out, mut report, ..
-    } = pass;
-    report.path = out.finish()?;
-    Ok(report)
-}
-
-impl Pass<'_> {
-    fn bad(&self, position: &LogPosition, detail: String) -> Error {
-        Error::Message {
-            path: self.input.clone(),
-            position: position.clone(),
-            detail,
+impl History {
+    fn new() -> Self {
+        History {
+            window: VecDeque::with_capacity(HISTORY_STEPS + 1),
+            coop: BTreeMap::new(),
+            start: WindowStart::LogStart,
         }
     }
 
-    /// Copies `message` into the output and reads it if its topic is one of ours.
-    fn handle(&mut self, message: &mcap::Message<'_>, position: &LogPosition) -> Result<()> {
-        let topic = position.topic.as_str();
-        if topic == PREDICTIONS_TOPIC || topic == SCENE_TOPIC {
-            return Ok(()); // an earlier pass's outputs: written anew
-        }
-        let schema = message.channel.schema.as_ref().map_or_else(
-            || SchemaSpec {
-                name: String::new(),
-                encoding: String::new(),
-                data: Vec::new(),
-            },
-            |s| SchemaSpec {
-                name: s.name.clone(),
-                encoding: s.encoding.clone(),
-                data: s.data.to_vec(),
-            },
-        );
-        self.out.write(
-            topic,
-            &schema,
-            &message.channel.message_encoding,
-            message.log_time,
-            message.publish_time,
-            &message.data,
-        )?;
-        let data: &[u8] = &message.data;
-        match topic {
-            MAP_TOPIC => {
-                let m: LaneMapJson = parse(data).map_err(|d| self.bad(position, d))?;
-                let map = load_map(&m, &self.maps, &mut self.map_dir)
-                    .map_err(|d| self.bad(position, d))?;
-                self.lane_map = Some(map);
-            }
-            COOP_TOPIC => {
-                let m: CoopMessageJson = parse(data).map_err(|d| self.bad(position, d))?;
-                let known = self
-                    .window
-                    .back()
-                    .is_some_and(|f| f.objects.iter().any(|(id, _, _)| *id == m.id));
-                if !known {
-                    return Err(self.bad(
-                        position,
-                        format!(
-                            "cooperative message from track {:?}, which the latest tracked \
-                             objects do not hold (unknown track)",
-                            m.id
-                        ),
-                    ));
-                }
-                let points: Vec<Vec<f64>> = m
-                    .points
-                    .iter()
-                    .map(|p| match p.t {
-                        Some(t) => vec![t, p.x, p.y],
-                        None => vec![p.x, p.y],
-                    })
-                    .collect();
-                let parsed = CoopMessage::from_points(&m.kind, &points)
-                    .map_err(|d| self.bad(position, d))?;
-                self.coop
-                    .insert(m.id, (m.timestamp.nanos(), parsed, position.clone()));
-            }
-            OBJECTS_TOPIC => {
-                let m: TrackedObjects = parse(data).map_err(|d| self.bad(position, d))?;
-                if m.frame_id != "map" {
-                    return Err(
-                        self.bad(position, format!("frame_id {:?}, not \"map\"", m.frame_id))
-                    );
-                }
-                let time = m.timestamp.nanos();
-                if self
-                    .window
-                    .back()
-                    .is_some_and(|f| time <= f.time || time - f.time > MAX_STEP_GAP_NS)
-                {
-                    self.window.clear(); // a new scene
-                }
-                let mut objects = Vec::with_capacity(m.objects.len());
-                for o in m.objects {
-                    let t = ObjectType::parse(&o.object_type).ok_or_else(|| {
-                        self.bad(
-                            position,
-                            format!("object {}: type {:?}", o.id, o.object_type),
-                        )
-                    })?;
-                    if !(o.x.is_finite() && o.y.is_finite()) {
-                        return Err(
-                            self.bad(position, format!("object {}: position not finite", o.id))
-                        );
-                    }
-                    objects.push((o.id, t, [o.x, o.y]));
-                }
-                self.window.push_back(Frame { time, objects });
-                if self.window.len() > HISTORY_STEPS {
-                    self.window.pop_front();
-                }
-                if self.window.len() == HISTORY_STEPS {
-                    self.pending = Some(position.clone());
-                }
-            }
-            other => {
-                if self.unknown.insert(other.to_string()) {
-                    self.report.warnings.push(format!(
-                        "topic {other}: not a cooptraj topic; copied, not read"
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Predicts the window's last step (its objects message at `position`).
-    fn predict_step(
+    /// Adds the step at `time` (ns): a gap of more than 0.15 s or a time at or before the
+    /// previous step's starts a new window (the messages are forgotten too); messages that no
+    /// longer apply at `time` are dropped. Returns `None` when the step has 20 steps of history,
+    /// else what started its window.
+    fn push(
         &mut self,
-        position: &LogPosition,
-        on_step: &mut impl FnMut(&StepPrediction),
-    ) -> Result<()> {
-        let Some(map) = self.lane_map.clone() else {
-            return Err(self.bad(
-                position,
-                "no map message precedes this step (missing map)".into(),
-            ));
-        };
-        let Some(scene) = self.window_scene(&map) else {
-            return Ok(()); // no AGENT at this step: nothing to centre a graph on
-        };
-        let now = self.window.back().expect("a full window").time;
-        let messages = self.messages_at(now);
-        let build = |e| Error::Build {
-            path: self.input.clone(),
-            position: Some(position.clone()),
-            source: Box::new(e),
-        };
-        let graph = build_scene_graph_given(&scene, &map, &messages).map_err(build)?;
-        let prediction = self.model.predict(&graph).map_err(|source| Error::Infer {
-            path: self.input.clone(),
-            source: Box::new(source),
-        })?;
-        let time = Time::from_nanos(now);
-        let step = StepPrediction {
-            time,
-            aoi: scene.track_ids[0].0.clone(),
-            graph,
-            prediction,
-        };
-        let [pred_schema, scene_schema] = self.schemas.clone();
-        self.out.write_json(
-            PREDICTIONS_TOPIC,
-            &pred_schema,
-            now,
-            &predictions_json(&step),
-        )?;
-        let frame = graph_build::normalize(&scene)
-            .map_err(|e| Error::Build {
-                path: self.input.clone(),
-                position: Some(position.clone()),
-                source: Box::new(e),
-            })?
-            .frame;
-        let crop = map.crop(&frame);
-        let lanes: Vec<&[[f64; 2]]> = crop.iter().map(|&l| map.centerline(l as usize)).collect();
-        let update = scene_update(&step.graph, &step.prediction, &lanes, time);
-        self.out
-            .write_json(SCENE_TOPIC, &scene_schema, now, &update)?;
-        self.report.predictions += 1;
-        on_step(&step);
-        Ok(())
+        time: u64,
+        objects: Vec<(String, ObjectType, [f64; 2])>,
+    ) -> Option<WindowStart> {
+        let restart = self.window.back().and_then(|f| {
+            if time <= f.time {
+                Some(WindowStart::TimeBack)
+            } else if time - f.time > MAX_STEP_GAP_NS {
+                Some(WindowStart::Gap)
+            } else {
+                None
+            }
+        });
+        if let Some(start) = restart {
+            self.window.clear();
+            self.coop.clear();
+            self.start = start;
+        }
+        self.coop
+            .retain(|_, (sent, _, _)| sent.saturating_add(COOP_VALID_NS) >= time);
+        self.window.push_back(Frame { time, objects });
+        if self.window.len() > HISTORY_STEPS {
+            self.window.pop_front();
+        }
+        (self.window.len() < HISTORY_STEPS).then_some(self.start)
+    }
+
+    /// Whether the latest step holds track `id`.
+    fn holds(&self, id: &str) -> bool {
+        self.window
+            .back()
+            .is_some_and(|f| f.objects.iter().any(|(i, _, _)| i == id))
     }
 
     /// The window as a 20-step scene: the AGENT of the last step first, the other tracks sorted
     /// by (id, type) as the CSV reader sorts them; `None` without an AGENT at the last step.
-    fn window_scene(&self, map: &LaneMap) -> Option<Scene> {
+    fn scene(&self, map: &LaneMap) -> Option<Scene> {
         let last = self.window.back()?;
         let agent = last
             .objects
@@ -386,11 +220,11 @@ impl Pass<'_> {
 
     /// The cooperative messages that apply at `now`: sent within the last 0.15 s, trajectories
     /// re-based to `now` (points no longer ahead dropped; a trajectory that then ends before the
-    /// horizon is left out).
-    fn messages_at(&self, now: u64) -> CoopMessages {
+    /// horizon is left out). `source_name` names them in errors.
+    fn messages_at(&self, now: u64, source_name: String) -> CoopMessages {
         let mut out = CoopMessages {
             by_track: Default::default(),
-            source_name: format!("{}", self.input.display()),
+            source_name,
         };
         let horizon = graph_build::scene::FUTURE_STEPS as f64 * STEP_S;
         for (id, (sent, message, _)) in &self.coop {
@@ -415,6 +249,322 @@ impl Pass<'_> {
             out.by_track.insert(id.clone(), message);
         }
         out
+    }
+}
+
+/// The state of one pass.
+struct Pass<'a> {
+    input: PathBuf,
+    maps: PathBuf,
+    model: &'a Model,
+    out: LogWriter,
+    report: PredictReport,
+    history: History,
+    lane_map: Option<Arc<LaneMap>>,
+    map_dir: Option<MapDir>,
+    /// The output channel of each input channel (by id) copied so far.
+    copies: HashMap<u16, u16>,
+    unknown: HashSet<String>,
+    /// A step whose objects arrived and whose prediction waits for the messages of its time.
+    pending: Option<LogPosition>,
+    schemas: [SchemaSpec; 2],
+}
+
+/// Predicts every step of the log `input` with `model` (map references are files of `maps`)
+/// into the log `output`; `progress(messages_read, file_bytes)` after each message, `on_step`
+/// with each step's prediction.
+pub fn predict_log(
+    input: &Path,
+    model: &Model,
+    maps: &Path,
+    output: &Path,
+    mut progress: impl FnMut(usize, u64),
+    mut on_step: impl FnMut(&StepPrediction),
+) -> Result<PredictReport> {
+    let io = |source| Error::Io {
+        path: input.to_path_buf(),
+        source,
+    };
+    let mut file = File::open(input).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    check_end(input, &mut file, size)?;
+    let options = LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let stream = mcap::io::MessageReader::new_with_options(BufReader::new(file), options);
+    let mut pass = Pass {
+        input: input.to_path_buf(),
+        maps: maps.to_path_buf(),
+        model,
+        out: LogWriter::create(output)?,
+        report: PredictReport {
+            path: output.to_path_buf(),
+            ..PredictReport::default()
+        },
+        history: History::new(),
+        lane_map: None,
+        map_dir: None,
+        copies: HashMap::new(),
+        unknown: HashSet::new(),
+        pending: None,
+        schemas: [
+            SchemaSpec::json(PREDICTIONS_SCHEMA, &predictions_schema()),
+            SchemaSpec::json(SCENE_SCHEMA, SCENE_UPDATE_JSON_SCHEMA),
+        ],
+    };
+    let mut last: Option<LogPosition> = None;
+    for message in stream {
+        let message = message.map_err(|e| Error::Mcap {
+            path: input.to_path_buf(),
+            detail: format!(
+                "{}{}",
+                read_error(e),
+                match &last {
+                    Some(p) => format!(" (after the message on {p})"),
+                    None => " (before the first message)".into(),
+                }
+            ),
+        })?;
+        let position = LogPosition {
+            topic: message.channel.topic.clone(),
+            log_time: message.log_time,
+            sequence: message.sequence,
+        };
+        // A pending step is predicted once the log moves past its time, or on to another step.
+        if let Some(p) = &pass.pending {
+            if message.log_time > p.log_time || position.topic == OBJECTS_TOPIC {
+                let p = pass.pending.take().expect("pending");
+                pass.predict_step(&p, &mut on_step)?;
+            }
+        }
+        pass.handle(&message, &position)?;
+        pass.report.messages += 1;
+        progress(pass.report.messages, size);
+        last = Some(position);
+    }
+    if let Some(p) = pass.pending.take() {
+        pass.predict_step(&p, &mut on_step)?;
+    }
+    let Pass {
+        out, mut report, ..
+    } = pass;
+    report.path = out.finish()?;
+    Ok(report)
+}
+
+/// The reader's error, the size limits named.
+fn read_error(e: mcap::McapError) -> String {
+    match e {
+        mcap::McapError::RecordTooLarge { .. } | mcap::McapError::ChunkTooLarge(_) => format!(
+            "{e}: this reader holds records and chunks of at most {} MiB",
+            MAX_RECORD_BYTES >> 20
+        ),
+        e => e.to_string(),
+    }
+}
+
+/// Checks, before the pass, that the log of `size` bytes ends as an MCAP file does (a footer
+/// record, then the magic): a truncated log (a recording cut short) is refused at once.
+fn check_end(path: &Path, file: &mut File, size: u64) -> Result<()> {
+    const FOOTER_RECORD: u64 = 1 + 8 + 20; // opcode, length, summary start, offset start, crc
+    let magic = mcap::MAGIC;
+    let tail_len = FOOTER_RECORD + magic.len() as u64;
+    let bad = |detail: &str| Error::Mcap {
+        path: path.to_path_buf(),
+        detail: format!("{detail} (a truncated or corrupt log)"),
+    };
+    if size < magic.len() as u64 + tail_len {
+        return Err(bad(&format!("{size} bytes, too short for an MCAP file")));
+    }
+    let mut tail = vec![0; tail_len as usize];
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    file.seek(SeekFrom::Start(size - tail_len)).map_err(io)?;
+    file.read_exact(&mut tail).map_err(io)?;
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    let (footer, end) = tail.split_at(FOOTER_RECORD as usize);
+    if end != magic {
+        return Err(bad("the file does not end with the MCAP magic"));
+    }
+    if footer[0] != mcap::records::op::FOOTER || footer[1..9] != 20u64.to_le_bytes() {
+        return Err(bad("no footer record before the closing magic"));
+    }
+    Ok(())
+}
+
+impl Pass<'_> {
+    fn bad(&self, position: &LogPosition, detail: String) -> Error {
+        Error::Message {
+            path: self.input.clone(),
+            position: position.clone(),
+            detail,
+        }
+    }
+
+    /// Copies `message` into the output and reads it if its topic is one of ours.
+    fn handle(&mut self, message: &mcap::Message<'_>, position: &LogPosition) -> Result<()> {
+        let topic = position.topic.as_str();
+        if topic == PREDICTIONS_TOPIC || topic == SCENE_TOPIC {
+            return Ok(()); // an earlier pass's outputs: written anew
+        }
+        let channel = match self.copies.get(&message.channel.id) {
+            Some(&c) => c,
+            None => {
+                let schema = message.channel.schema.as_ref().map(|s| SchemaSpec {
+                    name: s.name.clone(),
+                    encoding: s.encoding.clone(),
+                    data: s.data.to_vec(),
+                });
+                let c = self.out.add_channel(
+                    topic,
+                    schema.as_ref(),
+                    &message.channel.message_encoding,
+                    &message.channel.metadata,
+                )?;
+                self.copies.insert(message.channel.id, c);
+                c
+            }
+        };
+        self.out.write_to_channel(
+            channel,
+            message.log_time,
+            message.publish_time,
+            &message.data,
+        )?;
+        let data: &[u8] = &message.data;
+        match topic {
+            MAP_TOPIC => {
+                let m: LaneMapJson = parse(data).map_err(|d| self.bad(position, d))?;
+                let map = load_map(&m, &self.maps, &mut self.map_dir)
+                    .map_err(|d| self.bad(position, d))?;
+                self.lane_map = Some(map);
+            }
+            COOP_TOPIC => {
+                let m: CoopMessageJson = parse(data).map_err(|d| self.bad(position, d))?;
+                if !self.history.holds(&m.id) {
+                    return Err(self.bad(
+                        position,
+                        format!(
+                            "cooperative message from track {:?}, which the latest tracked \
+                             objects do not hold (unknown track)",
+                            m.id
+                        ),
+                    ));
+                }
+                let points: Vec<Vec<f64>> = m
+                    .points
+                    .iter()
+                    .map(|p| match p.t {
+                        Some(t) => vec![t, p.x, p.y],
+                        None => vec![p.x, p.y],
+                    })
+                    .collect();
+                let parsed = CoopMessage::from_points(&m.kind, &points)
+                    .map_err(|d| self.bad(position, d))?;
+                self.history
+                    .coop
+                    .insert(m.id, (m.timestamp.nanos(), parsed, position.clone()));
+            }
+            OBJECTS_TOPIC => {
+                let m: TrackedObjects = parse(data).map_err(|d| self.bad(position, d))?;
+                if m.frame_id != "map" {
+                    return Err(
+                        self.bad(position, format!("frame_id {:?}, not \"map\"", m.frame_id))
+                    );
+                }
+                let time = m.timestamp.nanos();
+                let mut objects = Vec::with_capacity(m.objects.len());
+                for o in m.objects {
+                    let t = ObjectType::parse(&o.object_type).ok_or_else(|| {
+                        self.bad(
+                            position,
+                            format!("object {}: type {:?}", o.id, o.object_type),
+                        )
+                    })?;
+                    if !(o.x.is_finite() && o.y.is_finite()) {
+                        return Err(
+                            self.bad(position, format!("object {}: position not finite", o.id))
+                        );
+                    }
+                    objects.push((o.id, t, [o.x, o.y]));
+                }
+                match self.history.push(time, objects) {
+                    None => self.pending = Some(position.clone()),
+                    Some(start) => self.report.not_predicted.count(start),
+                }
+            }
+            other => {
+                if self.unknown.insert(other.to_string()) {
+                    self.report.warnings.push(format!(
+                        "topic {other}: not a cooptraj topic; copied, not read"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Predicts the window's last step (its objects message at `position`).
+    fn predict_step(
+        &mut self,
+        position: &LogPosition,
+        on_step: &mut impl FnMut(&StepPrediction),
+    ) -> Result<()> {
+        let Some(map) = self.lane_map.clone() else {
+            return Err(self.bad(
+                position,
+                "no map message precedes this step (missing map)".into(),
+            ));
+        };
+        let Some(scene) = self.history.scene(&map) else {
+            self.report.not_predicted.no_agent += 1; // nothing to centre a graph on
+            return Ok(());
+        };
+        let now = self.history.window.back().expect("a full window").time;
+        let messages = self
+            .history
+            .messages_at(now, self.input.display().to_string());
+        let build = |e| Error::Build {
+            path: self.input.clone(),
+            position: Some(position.clone()),
+            source: Box::new(e),
+        };
+        let graph = build_scene_graph_given(&scene, &map, &messages).map_err(build)?;
+        let prediction = self.model.predict(&graph).map_err(|source| Error::Infer {
+            path: self.input.clone(),
+            source: Box::new(source),
+        })?;
+        let time = Time::from_nanos(now);
+        let step = StepPrediction {
+            time,
+            aoi: scene.track_ids[0].0.clone(),
+            graph,
+            prediction,
+        };
+        let [pred_schema, scene_schema] = &self.schemas;
+        self.out.write_json(
+            PREDICTIONS_TOPIC,
+            pred_schema,
+            now,
+            &predictions_json(&step),
+        )?;
+        let frame = graph_build::normalize(&scene)
+            .map_err(|e| Error::Build {
+                path: self.input.clone(),
+                position: Some(position.clone()),
+                source: Box::new(e),
+            })?
+            .frame;
+        let crop = map.crop(&frame);
+        let lanes: Vec<&[[f64; 2]]> = crop.iter().map(|&l| map.centerline(l as usize)).collect();
+        let update = scene_update(&step.graph, &step.prediction, &lanes, time);
+        self.out
+            .write_json(SCENE_TOPIC, scene_schema, now, &update)?;
+        self.report.predictions += 1;
+        on_step(&step);
+        Ok(())
     }
 }
 
@@ -444,66 +594,6 @@ fn predictions_json(step: &StepPrediction) -> serde_json::Value {
         })
         .collect();
     json!({"timestamp": step.time, "frame_id": "map", "aoi": step.aoi, "actors": actors})
-}
-
-/// The largest decompressed size a chunk may declare: 1000 times its compressed size plus 1 MiB,
-/// and at most 4 GiB. A corrupt header would otherwise make the decoder allocate what it claims.
-fn chunk_size_limit(compressed: usize) -> u64 {
-    (compressed as u64)
-        .saturating_mul(1000)
-        .saturating_add(1 << 20)
-        .min(1 << 32)
-}
-
-/// Scans the log's records once before streaming them: every record's length within the file,
-/// every chunk of a known compression and a plausible declared size, its records framed within
-/// its decompressed bytes. What this rejects, the message stream would fail on, or abort the
-/// process allocating for (the `mcap` crate sizes buffers by the lengths it reads; found by
-/// `tests/round_trip.rs`'s damaged logs).
-fn check_records(path: &Path, buf: &[u8]) -> Result<()> {
-    let reader = mcap::read::LinearReader::new(buf).map_err(|e| mcap_error(path, e))?;
-    for (i, record) in reader.enumerate() {
-        let record = record.map_err(|e| Error::Mcap {
-            path: path.to_path_buf(),
-            detail: format!("record {i}: {e}"),
-        })?;
-        if let mcap::records::Record::Chunk { header, data } = record {
-            let known = matches!(header.compression.as_str(), "" | "zstd");
-            let limit = chunk_size_limit(data.len());
-            let corrupt = |detail: String| Error::Mcap {
-                path: path.to_path_buf(),
-                detail: format!("record {i}: a chunk {detail} (corrupt)"),
-            };
-            if !known || header.uncompressed_size > limit {
-                return Err(corrupt(format!(
-                    "of {} compressed bytes ({:?}) declares {} bytes uncompressed (at most {limit} \
-                     read)",
-                    data.len(),
-                    header.compression,
-                    header.uncompressed_size
-                )));
-            }
-            // Its records, framed within the decompressed bytes.
-            {
-                let plain = match header.compression.as_str() {
-                    "zstd" => zstd::bulk::decompress(&data, header.uncompressed_size as usize)
-                        .map_err(|e| corrupt(format!("does not decompress: {e}")))?,
-                    _ => data.to_vec(),
-                };
-                if plain.len() as u64 != header.uncompressed_size {
-                    return Err(corrupt(format!(
-                        "holds {} bytes, its header says {}",
-                        plain.len(),
-                        header.uncompressed_size
-                    )));
-                }
-                for inner in mcap::read::LinearReader::sans_magic(&plain) {
-                    inner.map_err(|e| corrupt(format!("holds a bad record: {e}")))?;
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 fn parse<T: serde::de::DeserializeOwned>(data: &[u8]) -> std::result::Result<T, String> {
@@ -571,5 +661,72 @@ fn load_map(
             )))
         }
         _ => Err("a map message has exactly one of map_file and lanes".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STEP_NS: u64 = 100_000_000;
+
+    fn objects(n: usize) -> Vec<(String, ObjectType, [f64; 2])> {
+        (0..n)
+            .map(|k| (format!("v{k}"), ObjectType::Others, [k as f64, 0.0]))
+            .collect()
+    }
+
+    fn position(t: u64) -> LogPosition {
+        LogPosition {
+            topic: COOP_TOPIC.into(),
+            log_time: t,
+            sequence: 0,
+        }
+    }
+
+    #[test]
+    fn history_keeps_only_the_messages_that_may_still_apply() {
+        let mut h = History::new();
+        let t0 = 10_000_000_000u64;
+        let path = CoopMessage::Path(vec![[0.0, 0.0], [1.0, 1.0]]);
+        // 200 steps, a new track transmitting at each: only the messages of the last 0.15 s
+        // remain (this step's and the previous one's), and both apply.
+        for k in 0..200u64 {
+            let t = t0 + k * STEP_NS;
+            let start = h.push(t, objects(3));
+            assert_eq!(start, (k < 19).then_some(WindowStart::LogStart), "step {k}");
+            h.coop
+                .insert(format!("sender{k}"), (t, path.clone(), position(t)));
+            assert_eq!(h.coop.len(), (k as usize + 1).min(2), "step {k}");
+            assert_eq!(
+                h.messages_at(t, "log".into()).by_track.len(),
+                h.coop.len(),
+                "step {k}"
+            );
+            assert!(h.window.len() <= HISTORY_STEPS);
+        }
+        // A message sent ahead of the steps stays until it no longer applies.
+        let last = t0 + 199 * STEP_NS;
+        h.coop.insert(
+            "ahead".into(),
+            (last + 5 * STEP_NS, path.clone(), position(last)),
+        );
+        h.push(last + STEP_NS, objects(3));
+        assert!(h.coop.contains_key("ahead"));
+        assert!(!h
+            .messages_at(last + STEP_NS, "log".into())
+            .by_track
+            .contains_key("ahead"));
+        // The time goes back: a new window, every message forgotten. Then a gap.
+        assert_eq!(h.push(t0, objects(3)), Some(WindowStart::TimeBack));
+        assert!(h.coop.is_empty() && h.window.len() == 1);
+        h.coop.insert("x".into(), (t0, path, position(t0)));
+        assert_eq!(
+            h.push(t0 + STEP_NS, objects(3)),
+            Some(WindowStart::TimeBack)
+        );
+        assert_eq!(h.coop.len(), 1, "0.1 s later it still applies");
+        assert_eq!(h.push(t0 + 4 * STEP_NS, objects(3)), Some(WindowStart::Gap));
+        assert!(h.coop.is_empty() && h.window.len() == 1);
     }
 }

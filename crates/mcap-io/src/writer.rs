@@ -36,8 +36,8 @@ pub struct LogWriter {
     target: PathBuf,
     temp: PathBuf,
     writer: Option<mcap::Writer<BufWriter<File>>>,
+    /// The channel of each topic written with [`LogWriter::write`].
     channels: HashMap<String, u16>,
-    schemas: HashMap<SchemaSpec, u16>,
     sequence: HashMap<u16, u32>,
 }
 
@@ -58,44 +58,43 @@ impl LogWriter {
             temp,
             writer: Some(writer),
             channels: HashMap::new(),
-            schemas: HashMap::new(),
             sequence: HashMap::new(),
         })
     }
 
-    /// Writes one message on `topic` (registered with `schema` and `message_encoding` on first
-    /// use) at `log_time` / `publish_time` (nanoseconds).
-    pub fn write(
+    /// Registers a channel: `topic` under `schema` (`None`: no schema), its messages encoded as
+    /// `message_encoding`, with `metadata`. The same arguments give the same channel (schemas and
+    /// channels are written once). Returns the channel's id for
+    /// [`LogWriter::write_to_channel`].
+    pub fn add_channel(
         &mut self,
         topic: &str,
-        schema: &SchemaSpec,
+        schema: Option<&SchemaSpec>,
         message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<u16> {
+        let writer = self.writer.as_mut().expect("not finished");
+        let schema_id = match schema {
+            Some(s) => writer
+                .add_schema(&s.name, &s.encoding, &s.data)
+                .map_err(|e| mcap_error(&self.temp, e))?,
+            None => 0,
+        };
+        writer
+            .add_channel(schema_id, topic, message_encoding, metadata)
+            .map_err(|e| mcap_error(&self.temp, e))
+    }
+
+    /// Writes one message on the channel `channel` ([`LogWriter::add_channel`]) at `log_time` /
+    /// `publish_time` (nanoseconds); its sequence number counts the channel's messages from 1.
+    pub fn write_to_channel(
+        &mut self,
+        channel: u16,
         log_time: u64,
         publish_time: u64,
         data: &[u8],
     ) -> Result<()> {
-        let temp = self.temp.clone();
         let writer = self.writer.as_mut().expect("not finished");
-        let channel = match self.channels.get(topic) {
-            Some(&c) => c,
-            None => {
-                let schema_id = match self.schemas.get(schema) {
-                    Some(&s) => s,
-                    None => {
-                        let s = writer
-                            .add_schema(&schema.name, &schema.encoding, &schema.data)
-                            .map_err(|e| mcap_error(&temp, e))?;
-                        self.schemas.insert(schema.clone(), s);
-                        s
-                    }
-                };
-                let c = writer
-                    .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
-                    .map_err(|e| mcap_error(&temp, e))?;
-                self.channels.insert(topic.to_string(), c);
-                c
-            }
-        };
         let sequence = self.sequence.entry(channel).or_insert(0);
         *sequence += 1;
         writer
@@ -108,7 +107,30 @@ impl LogWriter {
                 },
                 data,
             )
-            .map_err(|e| mcap_error(&temp, e))
+            .map_err(|e| mcap_error(&self.temp, e))
+    }
+
+    /// Writes one message on `topic` (registered with `schema` and `message_encoding` on first
+    /// use: one channel per topic) at `log_time` / `publish_time` (nanoseconds).
+    pub fn write(
+        &mut self,
+        topic: &str,
+        schema: &SchemaSpec,
+        message_encoding: &str,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        let channel = match self.channels.get(topic) {
+            Some(&c) => c,
+            None => {
+                let c =
+                    self.add_channel(topic, Some(schema), message_encoding, &BTreeMap::new())?;
+                self.channels.insert(topic.to_string(), c);
+                c
+            }
+        };
+        self.write_to_channel(channel, log_time, publish_time, data)
     }
 
     /// Writes a JSON message.
@@ -163,7 +185,7 @@ impl Drop for LogWriter {
     }
 }
 
-pub(crate) fn mcap_error(path: &Path, e: mcap::McapError) -> Error {
+fn mcap_error(path: &Path, e: mcap::McapError) -> Error {
     Error::Mcap {
         path: path.to_path_buf(),
         detail: e.to_string(),

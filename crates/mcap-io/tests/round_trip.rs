@@ -282,11 +282,9 @@ fn bad_logs_name_the_problem_and_the_position() {
     assert_eq!(read_log(&r.path).len(), 3, "copied");
 }
 
-#[test]
-fn an_inline_map_predicts_as_the_same_map_in_a_file() {
-    use graph_build::argoverse1::map_xml::write_map;
+/// Two lanes in a row along x, and their left neighbour pair, 200 m each (city SYN).
+fn syn_lanes() -> Vec<graph_build::map::LaneRecord> {
     use graph_build::map::{LaneRecord, TurnDirection};
-    // Two lanes in a row along x, and their left neighbour pair, 200 m each.
     let lane =
         |id: u64, y: f64, x0: f64, pre: Vec<u64>, suc: Vec<u64>, left: Option<u64>| LaneRecord {
             id,
@@ -299,20 +297,16 @@ fn an_inline_map_predicts_as_the_same_map_in_a_file() {
             predecessors: pre,
             successors: suc,
         };
-    let lanes = vec![
+    vec![
         lane(1, 0.0, 0.0, vec![], vec![2], Some(3)),
         lane(2, 0.0, 200.0, vec![1], vec![], Some(4)),
         lane(3, 3.5, 0.0, vec![], vec![4], None),
         lane(4, 3.5, 200.0, vec![3], vec![], None),
-    ];
-    let tmp = tempfile::tempdir().unwrap();
-    let maps = tmp.path().join("maps");
-    std::fs::create_dir(&maps).unwrap();
-    std::fs::write(
-        maps.join("pruned_argoverse_SYN_1_vector_map.xml"),
-        write_map(&lanes),
-    )
-    .unwrap();
+    ]
+}
+
+/// The `/cooptraj/map` message holding `lanes` inline (city SYN).
+fn inline_map(lanes: &[graph_build::map::LaneRecord]) -> String {
     let inline: Vec<String> = lanes
         .iter()
         .map(|l| {
@@ -332,6 +326,21 @@ fn an_inline_map_predicts_as_the_same_map_in_a_file() {
             )
         })
         .collect();
+    format!(r#"{{"city": "SYN", "lanes": [{}]}}"#, inline.join(", "))
+}
+
+#[test]
+fn an_inline_map_predicts_as_the_same_map_in_a_file() {
+    use graph_build::argoverse1::map_xml::write_map;
+    let lanes = syn_lanes();
+    let tmp = tempfile::tempdir().unwrap();
+    let maps = tmp.path().join("maps");
+    std::fs::create_dir(&maps).unwrap();
+    std::fs::write(
+        maps.join("pruned_argoverse_SYN_1_vector_map.xml"),
+        write_map(&lanes),
+    )
+    .unwrap();
     let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
     let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
     let t0 = 2_000_000_000_000u64;
@@ -359,10 +368,7 @@ fn an_inline_map_predicts_as_the_same_map_in_a_file() {
             "file",
             r#"{"city": "SYN", "map_file": "pruned_argoverse_SYN_1_vector_map.xml"}"#.to_string(),
         ),
-        (
-            "inline",
-            format!(r#"{{"city": "SYN", "lanes": [{}]}}"#, inline.join(", ")),
-        ),
+        ("inline", inline_map(&lanes)),
     ] {
         let input = tmp.path().join(format!("{name}.mcap"));
         write_log(&input, &steps(text));
@@ -457,4 +463,256 @@ fn convert_refuses_given_messages_as_predict_does_and_writes_nothing() {
     assert_eq!(err, format!("{}: {want}", scene_path.display()));
     let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
     assert!(left.is_empty(), "nothing written: {left:?}");
+}
+
+const STEP_NS: u64 = 100_000_000;
+
+/// The `/cooptraj/objects` message of a step at `t` on the SYN lanes: AGENT `a` (when `agent`)
+/// at x = `x`, `b` 12 m ahead on the left lane.
+fn syn_step(t: u64, x: f64, agent: bool) -> String {
+    let a = format!(r#"{{"id": "a", "type": "AGENT", "x": {x}, "y": 0.2}}, "#);
+    format!(
+        r#"{{"timestamp": {{"sec": {}, "nsec": {}}}, "frame_id": "map", "objects": [{}
+            {{"id": "b", "type": "OTHERS", "x": {}, "y": 3.4}}]}}"#,
+        t / 1_000_000_000,
+        t % 1_000_000_000,
+        if agent { a.as_str() } else { "" },
+        x + 12.0
+    )
+}
+
+/// `n` steps from `start`, 0.1 s apart, the AGENT at the first `with_agent` of them.
+fn syn_steps(start: u64, n: u64, with_agent: u64) -> Vec<(u64, String)> {
+    (0..n)
+        .map(|k| {
+            let t = start + k * STEP_NS;
+            (t, syn_step(t, 50.0 + k as f64, k < with_agent))
+        })
+        .collect()
+}
+
+/// Predicts `messages` (topic, schema, text, time) on the SYN map: the report and the steps.
+fn predict_syn(
+    dir: &Path,
+    messages: &[(&str, SchemaSpec, String, u64)],
+) -> (mcap_io::predict_log::PredictReport, Vec<StepPrediction>) {
+    let input = dir.join("syn.mcap");
+    write_log(&input, messages);
+    let mut steps = Vec::new();
+    let r = predict_log(
+        &input,
+        &model(),
+        dir,
+        &dir.join("syn-out.mcap"),
+        |_, _| {},
+        |s| steps.push(s.clone()),
+    )
+    .unwrap();
+    (r, steps)
+}
+
+#[test]
+fn every_step_not_predicted_is_counted_by_reason() {
+    use mcap_io::predict_log::NotPredicted;
+    let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
+    let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
+    let t0 = 3_000_000_000_000u64;
+    // A: 25 steps from the log's start. B: 22 steps after a 0.6 s gap. C: 21 steps after the
+    // time went back (to within A). D: 21 steps after a 1 s gap, no AGENT at the last 2.
+    let a = syn_steps(t0, 25, 25);
+    let b = syn_steps(a[24].0 + 600_000_000, 22, 22);
+    let c = syn_steps(t0 + 10 * STEP_NS, 21, 21);
+    let d = syn_steps(c[20].0 + 1_000_000_000, 21, 19);
+    let mut log = vec![(MAP_TOPIC, map, inline_map(&syn_lanes()), t0)];
+    for (t, text) in a.iter().chain(&b).chain(&c).chain(&d) {
+        log.push((OBJECTS_TOPIC, objects.clone(), text.clone(), *t));
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (r, steps) = predict_syn(tmp.path(), &log);
+    assert_eq!(
+        r.not_predicted,
+        NotPredicted {
+            log_start: 19,
+            after_gap: 19 + 19,
+            after_time_back: 19,
+            no_agent: 2,
+        }
+    );
+    assert_eq!(r.predictions + r.not_predicted.total(), 25 + 22 + 21 + 21);
+    // Every step with 2 s of history and an AGENT, B's last one too (the time goes back after
+    // it), in log order.
+    let want: Vec<u64> = [(&a, 19..25), (&b, 19..22), (&c, 19..21)]
+        .into_iter()
+        .flat_map(|(s, range)| s[range].iter().map(|(t, _)| *t))
+        .collect();
+    let got: Vec<u64> = steps.iter().map(|s| s.time.nanos()).collect();
+    assert_eq!(got, want);
+    assert_eq!(r.predictions, want.len());
+}
+
+#[test]
+fn a_message_sent_before_the_time_went_back_does_not_apply_after() {
+    let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
+    let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
+    let coop = SchemaSpec::json(COOP_SCHEMA, &coop_schema());
+    let t0 = 4_000_000_000_000u64;
+    // Two windows over the same 2 s; b transmits its path at the end of the first.
+    let first = syn_steps(t0, 20, 20);
+    let second = syn_steps(t0, 20, 20);
+    let sent = first[19].0;
+    let path = format!(
+        r#"{{"timestamp": {{"sec": {}, "nsec": {}}}, "frame_id": "map", "id": "b", "kind": "path",
+            "points": [{{"x": 90.0, "y": 3.5}}, {{"x": 110.0, "y": 3.5}}, {{"x": 130.0, "y": 3.5}}]}}"#,
+        sent / 1_000_000_000,
+        sent % 1_000_000_000
+    );
+    let mut log = vec![(MAP_TOPIC, map, inline_map(&syn_lanes()), t0)];
+    for (t, text) in &first {
+        log.push((OBJECTS_TOPIC, objects.clone(), text.clone(), *t));
+    }
+    log.push((COOP_TOPIC, coop, path, sent));
+    for (t, text) in &second {
+        log.push((OBJECTS_TOPIC, objects.clone(), text.clone(), *t));
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (r, steps) = predict_syn(tmp.path(), &log);
+    assert_eq!(r.predictions, 2);
+    assert_eq!(steps[0].time, steps[1].time, "the same time, twice");
+    assert_eq!(
+        steps[0].graph.actors.kind,
+        vec![0, 1],
+        "b transmits its path"
+    );
+    assert_eq!(
+        steps[1].graph.actors.kind,
+        vec![0, 0],
+        "not in the second window"
+    );
+}
+
+#[test]
+fn copies_keep_each_channel_its_schema_encoding_and_metadata() {
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("channels.mcap");
+    let mut w = LogWriter::create(&input).unwrap();
+    let meta: std::collections::BTreeMap<String, String> =
+        [("frame".to_string(), "front".to_string())].into();
+    let a = w
+        .add_channel(
+            "/camera",
+            Some(&SchemaSpec::json("x.A", r#"{"title": "A"}"#)),
+            "json",
+            &Default::default(),
+        )
+        .unwrap();
+    let b = w
+        .add_channel(
+            "/camera",
+            Some(&SchemaSpec::json("x.B", r#"{"title": "B"}"#)),
+            "json",
+            &meta,
+        )
+        .unwrap();
+    let raw = w
+        .add_channel("/raw", None, "cbor", &Default::default())
+        .unwrap();
+    for k in 0..3u64 {
+        w.write_to_channel(a, 10 * k, 10 * k, b"\"x.A\"").unwrap();
+        w.write_to_channel(b, 10 * k + 1, 10 * k + 1, b"\"x.B\"")
+            .unwrap();
+        w.write_to_channel(raw, 10 * k + 2, 10 * k + 2, b"\xa0")
+            .unwrap();
+    }
+    w.finish().unwrap();
+    let out = tmp.path().join("out.mcap");
+    let (_, maps) = fixtures();
+    let r = predict_log(&input, &model(), &maps, &out, |_, _| {}, |_| {}).unwrap();
+    assert_eq!(r.messages, 9);
+    let bytes = std::fs::read(&out).unwrap();
+    let mut seen = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let c = &m.channel;
+        match c.topic.as_str() {
+            "/camera" => {
+                let schema = c.schema.as_ref().unwrap();
+                assert_eq!(m.data.as_ref(), format!("{:?}", schema.name).as_bytes());
+                assert_eq!(
+                    (schema.encoding.as_str(), c.message_encoding.as_str()),
+                    ("jsonschema", "json")
+                );
+                let want_meta = if schema.name == "x.B" {
+                    meta.clone()
+                } else {
+                    Default::default()
+                };
+                assert_eq!(c.metadata, want_meta);
+            }
+            "/raw" => {
+                assert!(c.schema.is_none(), "no schema, as in the input");
+                assert_eq!(
+                    (c.message_encoding.as_str(), m.data.as_ref()),
+                    ("cbor", &b"\xa0"[..])
+                );
+            }
+            other => panic!("{other}"),
+        }
+        seen += 1;
+    }
+    assert_eq!(seen, 9);
+}
+
+/// The byte offset of the first chunk record of an MCAP file.
+fn first_chunk(bytes: &[u8]) -> usize {
+    let mut at = 8; // the magic
+    loop {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x06 {
+            return at;
+        }
+        at += 9 + len;
+    }
+}
+
+#[test]
+fn a_chunk_beyond_the_size_cap_is_refused_naming_the_cap() {
+    let (scenes, maps) = fixtures();
+    let tmp = tempfile::tempdir().unwrap();
+    let drive = converted(&scenes.join("1.csv"), &maps, tmp.path());
+    let mut bytes = std::fs::read(&drive).unwrap();
+    // The chunk's uncompressed size (after start and end times) set to 300 MiB.
+    let at = first_chunk(&bytes) + 9 + 16;
+    bytes[at..at + 8].copy_from_slice(&(300u64 << 20).to_le_bytes());
+    let big = tmp.path().join("big.mcap");
+    std::fs::write(&big, &bytes).unwrap();
+    let out = tmp.path().join("out.mcap");
+    let err = predict_log(&big, &model(), &maps, &out, |_, _| {}, |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("big.mcap") && err.contains("at most 256 MiB") && err.contains("314572800"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_chunk_that_compresses_a_thousandfold_is_read() {
+    // 8 MiB of JSON whitespace: zstd makes it a few hundred bytes.
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("blob.mcap");
+    let text = format!(r#"{{"pad": "{}"}}"#, " ".repeat(8 << 20));
+    write_log(
+        &input,
+        &[("/blob", SchemaSpec::json("x.Blob", "{}"), text.clone(), 5)],
+    );
+    let bytes = std::fs::read(&input).unwrap();
+    assert!(bytes.len() * 1000 < text.len(), "{} bytes", bytes.len());
+    let (_, maps) = fixtures();
+    let out = tmp.path().join("out.mcap");
+    let r = predict_log(&input, &model(), &maps, &out, |_, _| {}, |_| {}).unwrap();
+    assert_eq!(r.messages, 1);
+    let log = read_log(&out);
+    assert_eq!(log.len(), 1);
+    assert_eq!(log[0].4, text.as_bytes());
 }
