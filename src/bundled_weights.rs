@@ -39,13 +39,16 @@ pub struct Weights {
     pub bundled: bool,
 }
 
+/// The export folder `--weights DIR` or `$COOPTRAJ_WEIGHTS` names; `None`: the bundled weights.
+pub fn chosen_folder(arg: Option<&Path>) -> Option<PathBuf> {
+    arg.map(Path::to_path_buf)
+        .or_else(|| std::env::var_os(WEIGHTS_VAR).map(PathBuf::from))
+}
+
 /// The network of `--weights DIR`, else of `$COOPTRAJ_WEIGHTS`, else the bundled one; every
 /// export is checked as [`Export::open`] checks it (the bundled one too).
 pub fn load(arg: Option<&Path>) -> Result<Weights, CliError> {
-    let dir = arg
-        .map(Path::to_path_buf)
-        .or_else(|| std::env::var_os(WEIGHTS_VAR).map(PathBuf::from));
-    match dir {
+    match chosen_folder(arg) {
         Some(dir) => {
             let model = Model::load(&dir).map_err(|source| CliError::Weights {
                 path: dir.clone(),

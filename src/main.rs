@@ -3,6 +3,7 @@
 
 mod bundled_weights;
 mod mcap_cmd;
+mod output_check;
 mod predict;
 
 use std::path::{Path, PathBuf};
@@ -253,6 +254,7 @@ fn main() -> ExitCode {
                 coop,
                 out,
             } => (|| {
+                output_check::check_mcap_convert(&input, &maps, coop.coop.as_deref(), &out)?;
                 let coop = coop_source(coop)?;
                 let files = scene_files(std::slice::from_ref(&input))?;
                 mcap_cmd::convert(&files, &maps, &coop, &out)
@@ -274,8 +276,16 @@ fn main() -> ExitCode {
             threads,
         } => (|| {
             let threads = resolve_threads(threads)?;
-            let coop = coop_source(coop)?;
             let files = scene_files(std::slice::from_ref(&input))?;
+            output_check::check_predict(
+                &files,
+                &maps,
+                bundled_weights::chosen_folder(weights.as_deref()).as_deref(),
+                coop.coop.as_deref(),
+                &out,
+                plot.as_deref(),
+            )?;
+            let coop = coop_source(coop)?;
             predict::run(&predict::PredictArgs {
                 files,
                 maps,
@@ -309,7 +319,14 @@ fn main() -> ExitCode {
                 Ok(t) => t,
                 Err(e) => return report(Err(e.into())),
             };
-            run_graph(&input, &maps, out.as_deref(), &sampling, time, threads).map_err(Into::into)
+            match out.as_deref().filter(|_| !time) {
+                Some(out) => output_check::check_graph(&input, &maps, out),
+                None => Ok(()),
+            }
+            .and_then(|()| {
+                run_graph(&input, &maps, out.as_deref(), &sampling, time, threads)
+                    .map_err(Into::into)
+            })
         }
     };
     report(result)

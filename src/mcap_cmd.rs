@@ -33,6 +33,8 @@ pub fn predict(
     maps: &Path,
     out: &Path,
 ) -> Result<(), CliError> {
+    let folder = crate::bundled_weights::chosen_folder(weights);
+    crate::output_check::check_mcap_predict(input, folder.as_deref(), maps, out)?;
     let weights = crate::bundled_weights::load(weights)?;
     eprintln!("{}", weights.describe());
     let model = weights.model;
@@ -64,6 +66,16 @@ pub fn predict(
         report.path.display(),
         report.predictions,
         report.messages
+    );
+    let n = &report.not_predicted;
+    println!(
+        "not predicted: {} steps (history < 2 s: {} at the log's start, {} after a gap > 0.15 s, \
+         {} after the time went back; no AGENT: {})",
+        n.total(),
+        n.log_start,
+        n.after_gap,
+        n.after_time_back,
+        n.no_agent
     );
     Ok(())
 }
