@@ -1,6 +1,7 @@
 """Writes the PyTorch parity fixtures of ``crates/infer/tests`` (so that the Rust tests need no
-Python): ``tiny`` networks with random weights (seed 0; the GroupNorm weights and biases
-randomised too), the inputs they are given and what each module returns, as safetensors.
+Python): ``tiny`` networks with every parameter random (``cooptraj.nn.probe.random_model``, seed
+0: biases, GATv2's output bias and the GroupNorm affine parts included), the inputs they are
+given and what each module returns, as safetensors.
 
     python tools/infer_fixtures.py   # rewrites crates/infer/tests/fixtures/
 
@@ -44,9 +45,9 @@ import cooptraj
 import numpy as np
 import torch
 from cooptraj.export import export_model
-from cooptraj.nn import CoopTrajNet, config_from_preset
-from cooptraj.nn.layers import relation_edges, set_impl
-from cooptraj.nn.probe import module_outputs, without_lanes
+from cooptraj.nn import CoopTrajNet
+from cooptraj.nn.layers import relation_edges
+from cooptraj.nn.probe import module_outputs, random_model, without_lanes
 from safetensors.torch import save_file
 
 REPO = Path(__file__).resolve().parents[1]
@@ -56,22 +57,6 @@ STRINGS = ("scene_name", "city", "actor_ids")
 #: The cases whose every module output is stored (the others store the final outputs only, to
 #: keep the fixture small).
 TRACED_CASES = ("mixed", "nolanes")
-
-
-def random_model(seed: int, baseline: bool = False) -> CoopTrajNet:
-    """A ``tiny`` network with random weights, GroupNorm affine parts randomised too."""
-    torch.manual_seed(seed)
-    model = CoopTrajNet(config_from_preset("tiny", baseline=baseline)).eval()
-    with torch.no_grad():  # GroupNorm starts as the identity (1, 0): make its affine part count
-        for name, p in model.named_parameters():
-            if ".norm" in name:
-                p.copy_(
-                    torch.rand_like(p) + 0.5
-                    if name.endswith("weight")
-                    else 0.1 * torch.randn_like(p)
-                )
-    set_impl(model, "plain")  # the PyG reference form
-    return model
 
 
 def dataset(**sampling: Any) -> cooptraj.ArgoverseDataset:
@@ -181,10 +166,10 @@ def write_model_cases(model: CoopTrajNet, baseline: CoopTrajNet) -> None:
 
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    model = random_model(0)
+    model = random_model("tiny", 0)
     write_tcn_and_lanes(model)
     export_model(model, OUT / "tiny")
-    baseline = random_model(1, baseline=True)
+    baseline = random_model("tiny", 1, baseline=True)
     export_model(baseline, OUT / "tiny-baseline")
     write_model_cases(model, baseline)
     for f in sorted(OUT.rglob("*.safetensors")):

@@ -25,18 +25,18 @@ from cooptraj.export import (
     load_export,
 )
 from cooptraj.nn import CoopTrajNet, config_from_preset, count_parameters
+from cooptraj.nn.probe import randomise_parameters
 from safetensors.torch import load_file, save_file
 
 TRAIN_CONFIG = {"lr": 1e-3, "batch_size": 4, "schedule": "onecycle", "theta_gt": None}
 
 
 def _random_model(baseline: bool = False, seed: int = 0) -> CoopTrajNet:
-    """A tiny-preset network with every weight random (GroupNorm affine ones included)."""
+    """A tiny-preset network with every parameter random (GroupNorm affine ones included), in
+    the default (fast) form."""
     torch.manual_seed(seed)
     model = CoopTrajNet(config_from_preset("tiny", baseline=baseline))
-    with torch.no_grad():
-        for p in model.parameters():
-            p.copy_(torch.randn_like(p) * 0.3)
+    randomise_parameters(model)
     return model.eval()
 
 

@@ -1,6 +1,7 @@
-"""What the parity checks of the Rust engine need from the PyTorch side: every module's output
-of one forward pass (:func:`module_outputs`), and a scene with its lanes taken out
-(:func:`without_lanes`), the zero-lane case of the engine's tests."""
+"""What the parity checks of the Rust engine need from the PyTorch side: a network with every
+parameter random (:func:`random_model`), every module's output of one forward pass
+(:func:`module_outputs`), and a scene with its lanes taken out (:func:`without_lanes`), the
+zero-lane case of the engine's tests."""
 
 from __future__ import annotations
 
@@ -8,11 +9,13 @@ from typing import Any, Dict, Mapping
 
 import numpy as np
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
+from .config import config_from_preset
+from .layers import set_impl
 from .model import CoopTrajNet, Prediction
 
-__all__ = ["TRACED", "module_outputs", "without_lanes"]
+__all__ = ["TRACED", "module_outputs", "random_model", "randomise_parameters", "without_lanes"]
 
 #: The modules whose outputs :func:`module_outputs` records, in forward order; those the model
 #: lacks are skipped. The names are the Rust engine's trace names (``Model::predict_traced``).
@@ -32,6 +35,37 @@ TRACED = (
     "t2a",
     "head",
 )
+
+
+def randomise_parameters(model: nn.Module) -> None:
+    """Makes every parameter of ``model`` random (from torch's generator), so that a parity check
+    sees each one: those a module initialises to constants are redrawn, GroupNorm weights from
+    U(0.5, 1.5) and every other one-dimensional parameter (GroupNorm and layer biases, among
+    them GATv2's output bias, which PyG zero-initialises) from N(0, 0.1^2). The parameters of
+    two or more dimensions (weight matrices, convolution kernels, GATv2's ``att``) keep the
+    random draw of their module's initialisation; one that is constant raises ``ValueError``."""
+    norm_weights = {
+        id(m.weight) for m in model.modules() if isinstance(m, nn.GroupNorm) and m.affine
+    }
+    with torch.no_grad():
+        for name, p in model.named_parameters():
+            if p.dim() == 1:
+                if id(p) in norm_weights:
+                    p.copy_(torch.rand_like(p) + 0.5)
+                else:
+                    p.copy_(0.1 * torch.randn_like(p))
+            elif p.numel() > 1 and bool((p == p.flatten()[0]).all()):
+                raise ValueError(f"{name} {tuple(p.shape)} is initialised to a constant")
+
+
+def random_model(preset: str, seed: int, baseline: bool = False) -> CoopTrajNet:
+    """The network of ``preset`` (the Baseline with ``baseline``) initialised from ``seed`` with
+    :func:`randomise_parameters`, in eval mode and the PyG reference form (``"plain"``)."""
+    torch.manual_seed(seed)
+    model = CoopTrajNet(config_from_preset(preset, baseline=baseline)).eval()
+    randomise_parameters(model)
+    set_impl(model, "plain")
+    return model
 
 
 def module_outputs(
