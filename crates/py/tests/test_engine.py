@@ -1,11 +1,16 @@
-"""The Rust engine (`cooptraj.Engine`) against the PyTorch model, live: random-weight networks
-(tiny and small, several seeds, the Baseline too) on real and synthetic scenes in training mode,
+"""The Rust engine (`cooptraj.Engine`) against the PyTorch model, live: networks with every
+parameter random (`cooptraj.nn.probe.random_model`: tiny and small, several seeds, the Baseline
+too) and the bundled trained weights (models/small-synth-v2), on real and synthetic scenes,
 single graphs and mixed batches, a graph without lanes; every module's output is compared
-through the tiny fixtures in crates/infer/tests, the final outputs here. Plus the engine's
-errors, which name the file, tensor or array."""
+through the tiny fixtures in crates/infer/tests, the final outputs here. The Rust metrics
+(`cooptraj predict`'s `aoi_errors`) against `cooptraj.metrics` on the same predictions. Plus the
+engine's errors, which name the file, tensor or array."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any, Dict, List
 
@@ -13,25 +18,12 @@ import cooptraj
 import numpy as np
 import pytest
 import torch
-from conftest import MAPS, SCENES
+from conftest import MAPS, REPO, SCENES
 from cooptraj.errors import DataFileNotFoundError, GraphError, WeightsError
 from cooptraj.export import export_model
-from cooptraj.nn import CoopTrajNet, config_from_preset
-from cooptraj.nn.layers import set_impl
-from cooptraj.nn.probe import without_lanes
-
-
-def random_model(preset: str, seed: int, baseline: bool = False) -> CoopTrajNet:
-    """Random weights, GroupNorm affine parts randomised too, in the PyG reference form."""
-    torch.manual_seed(seed)
-    model = CoopTrajNet(config_from_preset(preset, baseline=baseline)).eval()
-    with torch.no_grad():
-        for name, p in model.named_parameters():
-            if ".norm" in name:
-                weight = name.endswith("weight")
-                p.copy_(torch.rand_like(p) + 0.5 if weight else 0.1 * torch.randn_like(p))
-    set_impl(model, "plain")
-    return model
+from cooptraj.metrics import aoi_errors
+from cooptraj.nn import CoopTrajNet, Prediction
+from cooptraj.nn.probe import random_model, without_lanes
 
 
 def assert_close(got: np.ndarray, want: torch.Tensor, what: str) -> None:
@@ -94,6 +86,72 @@ def test_engine_equals_pytorch(
         got = cooptraj.Engine(tmp_path / "m", threads=threads).predict(mixed)
         assert_close(got.traj, want.traj, f"batch traj, {threads} threads")
         assert_close(got.probs, want.probs, f"batch probs, {threads} threads")
+
+
+BUNDLED = REPO / "models" / "small-synth-v2"
+
+
+def test_engine_equals_pytorch_on_the_bundled_trained_weights(
+    real: List[Dict[str, Any]],
+) -> None:
+    """The trained network as both load it (`cooptraj.load_model`, `cooptraj.Engine`): real
+    scenes with cooperative actors (training mode) and without (evaluation mode), alone and as
+    one batch."""
+    model, engine = cooptraj.load_model(BUNDLED), cooptraj.Engine(BUNDLED)
+    assert engine.architecture["parameters"] == sum(p.numel() for p in model.parameters())
+    plain = samples(cooptraj.ArgoverseDataset(SCENES, MAPS, mode="eval", seed=0))
+    assert any((s["actor_kind"] > 0).any() for s in real)
+    for i, sample in enumerate(real + plain):
+        got, want = engine.predict(sample), torch_predict(model, sample)
+        assert_close(got.traj, want.traj, f"scene {i} traj")
+        assert_close(got.probs, want.probs, f"scene {i} probs")
+    batch = cooptraj.collate(real)
+    got, want = engine.predict(batch), torch_predict(model, batch)
+    assert_close(got.traj, want.traj, "batch traj")
+    assert_close(got.probs, want.probs, "batch probs")
+
+
+def test_rust_metrics_equal_python_metrics_on_the_same_predictions(
+    tmp_path: Path, cli: Path
+) -> None:
+    """`cooptraj predict` (bundled weights, cooperative information simulated) writes each scene's
+    prediction (.npz) and the Rust `infer::metrics::aoi_errors` of it (.json); `cooptraj.metrics`
+    scores that same prediction against the same graph's ground truth."""
+    # the AOI transmits its path: some of its K = 6 predictions hit (minFDE <= 2 m), some miss
+    sampling: Dict[str, Any] = {"theta_gt": 1.0, "theta_type": 0.5, "theta_aoi": True}
+    run = subprocess.run(
+        [cli, "predict", SCENES, "--maps", MAPS, "--out", tmp_path, "--threads", "1"]
+        + ["--theta-gt=1", "--theta-type=0.5", "--theta-aoi"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="eval", seed=0, **sampling)
+    engine = cooptraj.Engine(BUNDLED)
+    misses = set()
+    for i in range(len(ds)):
+        sample = ds[i]
+        stem = tmp_path / sample["scene_name"]
+        rust = json.loads(stem.with_suffix(".json").read_text())["aoi_errors"]
+        npz = np.load(stem.with_suffix(".npz"))
+        # the CLI predicted on this very graph
+        np.testing.assert_array_equal(npz["traj"], engine.predict(sample).traj)
+        pred = Prediction(*(torch.from_numpy(npz[k]) for k in ("traj", "logits", "probs")))
+        batch = cooptraj.to_torch(cooptraj.collate([sample]))
+        for k, key in ((1, "k1"), (6, "k6")):
+            py = aoi_errors(pred, batch, k)
+            want = {"minADE": py.ade, "minFDE": py.fde}
+            if k == 6:
+                want["brier_minFDE"] = py.brier_fde
+                assert rust[key]["miss"] is bool(py.miss.item()), sample["scene_name"]
+                misses.add(rust[key]["miss"])
+            for name, value in want.items():
+                assert value.shape == (1,)
+                assert rust[key][name] == pytest.approx(float(value), rel=1e-5), (
+                    f"{sample['scene_name']} {key} {name}"
+                )
+    assert len(misses) == 2, "the scenes should include a miss and a hit at K = 6"
 
 
 def test_a_batch_gives_each_scene_its_own_prediction_bit_for_bit(
@@ -177,9 +235,6 @@ print("ok")
 def test_a_forked_child_predicts_on_its_own_pool(tmp_path: Path) -> None:
     """The engine spreads scenes over the graph builder's module-owned pool: a child forked
     after the parent used it makes its own instead of deadlocking on the inherited one."""
-    import subprocess
-    import sys
-
     export_model(random_model("tiny", 0), tmp_path / "m")
     script = tmp_path / "fork.py"
     script.write_text(FORK_SCRIPT)
