@@ -1,23 +1,54 @@
-"""Inference latency: the Rust engine (``cooptraj.Engine``, faer) against PyTorch + PyG eager
-(and ``torch.compile`` where it works), in one process, on the same machine, thread count,
-weights and graphs.
+"""Inference latency and memory: the Rust engine (``cooptraj.Engine``, faer) against PyTorch +
+PyG, eager and ``torch.compile``, on the same machine, thread count, weights and graphs.
 
-The network is the paper configuration (d = 256, head 4096, 17.9 M parameters) with random
-weights, exported once to a temporary folder that both engines load. The graphs are real
-Argoverse 1 scenes of ``../shared/data/argoverse1`` in training mode (seed 0: path, trajectory and
-plain actors): the one with the most lane nodes and the one at the median. Runs:
+The network is the paper configuration (d = 256, head 4096, 17.9 M parameters) with every
+parameter random (``cooptraj.nn.probe.random_model``, seed 0: biases and GroupNorm affine parts
+too), exported once to a temporary folder; the Rust engine and PyTorch's ``fast`` form load that
+export. The graphs are real Argoverse 1 scenes of ``../shared/data/argoverse1`` in training mode
+(seed 0: path, trajectory and plain actors): the one with the most lane nodes and the one at the
+median, batch 1 on 1 thread each; and the 16 scenes around the median lane count as one batch on
+2 threads. Rust's time includes reading the graph dict and validating it; PyTorch's starts from
+the tensors (``cooptraj.to_torch`` done beforehand).
 
-- batch 1 on 1 thread, per scene;
-- batch 16 on 2 threads (the 16 scenes around the median lane count).
+PyTorch variants:
 
-Each timing is the median of ``--reps`` runs after one warm-up; both engines alternate, so they
-see the same load. PyTorch eager runs in both implementations (``fast``: our native
-LaneConv aggregation; ``plain``: the PyG reference form); the ratio uses the faster of the two.
-``torch.compile`` (of the plain form, which has no native calls to break the graph on) is timed
-beside them and reported as ``torch_compile``. Outputs agree within
-1e-4 relative (checked here too). The last lines read
+- ``eager-fast``: our native LaneConv aggregation (the default form); ``eager-plain``: the PyG
+  reference form (``set_impl(model, "plain")``); both under ``torch.inference_mode``;
+- batch 1 only: ``compile-plain`` and ``compile-fast``, ``torch.compile(form, dynamic=False)``
+  (mode ``default``), compiled afresh for each case (``torch._dynamo.reset()`` first: a fixed
+  graph per case). ``compile-plain`` runs under ``torch.inference_mode``; ``compile-fast`` under
+  ``torch.no_grad``, because under ``inference_mode`` dynamo fails its own guard on the tensors
+  the fast form makes with ``torch.from_numpy`` ("Guard failed on the same frame it was
+  created", torch 2.15). The fast form breaks dynamo's graph at each native call; it is compiled
+  all the same. Mode ``max-autotune-no-cudagraphs`` is not tried: the default mode alone takes
+  minutes to compile per case on the 2-core VM. ``--no-compile`` skips both.
+
+Timing: every engine and variant runs once untimed (the warm-up, which compiles the compiled
+ones; their compile time is printed), then ``--reps`` repetitions; each repetition runs Rust
+once and every torch variant once, in an order rotated by one place per repetition, so all see
+the same load over the run. Each figure is the median of its repetitions.
+
+Parity is asserted: every variant's warm-up output (trajectories and probabilities) is compared
+with Rust's; if one differs by more than 1e-4 relative (``max_rel``: against each value, or 1 %
+of the largest where that is larger), the script prints the case, the variant and the
+difference, and exits with status 1 before timing.
+
+Peak memory, measured the same way for both engines: for each case, Rust and each eager form in
+a fresh subprocess of this script (``--memory-probe``), from the same start state (torch and
+cooptraj imported, the 69 graphs built, the thread count set, the engine or the model loaded
+from the export); the figure is the peak resident set during the first predict / forward (the
+first: nothing of a previous call is retained; Rust's workspace is allocated in it) above the
+resident set just before it (``VmHWM`` after ``/proc/self/clear_refs``, minus ``VmRSS``). Of it,
+the file-backed pages the call mapped in (``RssFile`` after minus before) are printed apart:
+for Rust these are mainly its memory-mapped weights, which the first call pages in, while
+PyTorch copies its weights into anonymous memory when loading, before the call.
+
+The last lines read, per batch-1 scene, one line with the fastest eager form
+(``torch_best_of=eager``) and one with the fastest PyTorch variant of all, compiled included
+(``torch_best_of=all``); then the batch-16 line (eager only):
 
     infer_ms rust=<x> torch=<y> ratio=<y/x> threads=1 batch=1 lane_nodes=<L>
+        torch_impl=<which> torch_best_of=<eager|all>      (one line)
 
     python crates/py/benches/infer_vs_torch.py [--reps 5] [--no-compile]
 """
@@ -25,9 +56,13 @@ beside them and reported as ``torch_compile``. Outputs agree within
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Tuple
 
@@ -35,130 +70,235 @@ import cooptraj
 import numpy as np
 import torch
 from cooptraj.export import export_model
-from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn import CoopTrajNet
 from cooptraj.nn.layers import set_impl
-from train_step import _peak_rss_gib, _reset_peak_rss  # this folder's training benchmark
+from cooptraj.nn.probe import random_model
+from train_step import _reset_peak_rss  # this folder's training benchmark
 
 REPO = Path(__file__).resolve().parents[3]
 SHARED = REPO.parent / "shared" / "data" / "argoverse1"
+#: SPEC 6: Rust and PyTorch agree within this, relative (``max_rel``).
+PARITY = 1e-4
+#: The forms a memory probe can load.
+PROBES = ("rust", "eager-fast", "eager-plain")
 
 
-def timed(fn: Callable[[], Any], reps: int) -> float:
-    """Median wall time of ``fn`` in ms over ``reps`` runs after one warm-up."""
-    fn()
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times)
+@dataclass
+class Case:
+    name: str
+    arrays: Dict[str, Any]
+    threads: int
+    batch: int
+
+    @property
+    def lane_nodes(self) -> int:
+        return int(self.arrays["lane_ctr"].shape[0])
 
 
-def peak_extra_mib(fn: Callable[[], Any]) -> float:
-    """How far one call of ``fn`` raises the process's peak resident set above the resident set
-    before it, MiB (the peak is reset first: ``train_step.py``'s ``/proc/self/clear_refs``)."""
-    _reset_peak_rss()
-    before = _rss_mib()
-    fn()
-    return _peak_rss_gib() * 1024 - before
-
-
-def _rss_mib() -> float:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    return 0.0
-
-
-def max_rel(a: np.ndarray, b: np.ndarray) -> float:
-    scale = max(float(np.abs(b).max()), 1e-12)
-    return float((np.abs(a - b) / np.maximum(np.abs(b), 1e-2 * scale)).max())
-
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--reps", type=int, default=5)
-    ap.add_argument("--no-compile", action="store_true", help="skip torch.compile")
-    args = ap.parse_args()
-    if not SHARED.is_dir():
-        raise SystemExit(f"{SHARED} not found: this benchmark needs the shared Argoverse scenes")
-
+def cases() -> List[Case]:
+    """The largest and the median scene (batch 1, 1 thread) and the 16 around the median (one
+    batch, 2 threads), built from the shared scenes."""
     ds = cooptraj.ArgoverseDataset(
         SHARED / "forecasting", SHARED / "map_files", mode="train", seed=0
     )
     samples = [ds[i] for i in range(len(ds))]
     lanes = [s["lane_ctr"].shape[0] for s in samples]
     order = sorted(range(len(samples)), key=lambda i: lanes[i])
-    largest, median = order[-1], order[len(order) // 2]
-    mid16 = order[len(order) // 2 - 8 : len(order) // 2 + 8]
+    mid = len(order) // 2
+    return [
+        Case("largest", samples[order[-1]], 1, 1),
+        Case("median", samples[order[mid]], 1, 1),
+        Case(
+            "16 around the median",
+            cooptraj.collate([samples[i] for i in order[mid - 8 : mid + 8]]),
+            2,
+            16,
+        ),
+    ]
 
-    torch.manual_seed(0)
-    model = CoopTrajNet(config_from_preset("paper")).eval()
-    plain = CoopTrajNet(config_from_preset("paper")).eval()
-    plain.load_state_dict(model.state_dict())
-    set_impl(plain, "plain")
-    variants = {"fast": model, "plain": plain}
-    compiled = None
-    tmp = tempfile.TemporaryDirectory()
-    export_model(model, Path(tmp.name) / "paper")
-    engines = {t: cooptraj.Engine(Path(tmp.name) / "paper", threads=t) for t in (1, 2)}
-    print(
-        f"paper network, {sum(p.numel() for p in model.parameters()):,} parameters; "
-        f"torch {torch.__version__}, {args.reps} reps, median ms"
+
+def max_rel(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest ``|a - b|`` relative to ``|b|``, or to 1 % of ``b``'s largest value where that
+    is larger (the tolerance of the parity tests)."""
+    scale = max(float(np.abs(b).max()), 1e-12)
+    return float((np.abs(a - b) / np.maximum(np.abs(b), 1e-2 * scale)).max())
+
+
+def _status_mib(field: str) -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024
+    raise RuntimeError(f"/proc/self/status has no {field}")
+
+
+def torch_runner(
+    model: Callable[[Any], Any],
+    batch: Dict[str, Any],
+    no_grad: Callable[[], Any] = torch.inference_mode,
+) -> Callable[[], Any]:
+    """``model(batch)`` under ``no_grad`` (a context factory: ``torch.inference_mode`` or
+    ``torch.no_grad``)."""
+
+    def run() -> Any:
+        with no_grad():
+            return model(batch)
+
+    return run
+
+
+def memory_probe(form: str, case_index: int, export: Path) -> Dict[str, float]:
+    """In this (fresh) process: loads ``form`` from ``export``, then measures its first call on
+    case ``case_index`` (see the module's docs)."""
+    case = cases()[case_index]
+    torch.set_num_threads(case.threads)
+    if form == "rust":
+        engine = cooptraj.Engine(export, threads=case.threads)
+        run: Callable[[], Any] = lambda: engine.predict(case.arrays)  # noqa: E731
+    else:
+        model = cooptraj.load_model(export)
+        set_impl(model, form.removeprefix("eager-"))
+        run = torch_runner(model, cooptraj.to_torch(case.arrays))
+    if not _reset_peak_rss():
+        raise SystemExit("/proc/self/clear_refs is not writable: cannot reset the peak RSS")
+    before, file_before = _status_mib("VmRSS"), _status_mib("RssFile")
+    run()
+    return {
+        "peak_mib": _status_mib("VmHWM") - before,
+        "file_mib": _status_mib("RssFile") - file_before,
+    }
+
+
+def measure_memory(form: str, case_index: int, export: Path) -> Dict[str, float]:
+    out = subprocess.run(
+        [sys.executable, __file__, "--memory-probe", form, str(case_index), str(export)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if out.returncode != 0:
+        raise SystemExit(f"memory probe {form} case {case_index} failed:\n{out.stderr[-3000:]}")
+    return dict(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def alternate(runners: Dict[str, Callable[[], Any]], reps: int) -> Dict[str, float]:
+    """Median wall time (ms) of each runner over ``reps`` repetitions; each repetition runs every
+    runner once, the order rotated by one place per repetition."""
+    names = list(runners)
+    times: Dict[str, List[float]] = {n: [] for n in names}
+    for rep in range(reps):
+        shift = rep % len(names)
+        for name in names[shift:] + names[:shift]:
+            t0 = time.perf_counter()
+            runners[name]()
+            times[name].append((time.perf_counter() - t0) * 1e3)
+    return {n: statistics.median(t) for n, t in times.items()}
+
+
+def infer_line(case: Case, rust_ms: float, torch_ms: float, impl: str, best_of: str) -> str:
+    return (
+        f"infer_ms rust={rust_ms:.2f} torch={torch_ms:.2f} ratio={torch_ms / rust_ms:.2f} "
+        f"threads={case.threads} batch={case.batch} lane_nodes={case.lane_nodes} "
+        f"torch_impl={impl} torch_best_of={best_of}"
     )
 
-    def torch_run(m: torch.nn.Module, batch: Dict[str, Any]) -> Callable[[], Any]:
-        def run() -> Any:
-            with torch.no_grad():
-                return m(batch)
 
-        return run
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--no-compile", action="store_true", help="skip torch.compile")
+    ap.add_argument(
+        "--memory-probe", nargs=3, metavar=("FORM", "CASE", "EXPORT"), help=argparse.SUPPRESS
+    )
+    args = ap.parse_args()
+    if not SHARED.is_dir():
+        raise SystemExit(f"{SHARED} not found: this benchmark needs the shared Argoverse scenes")
+    if args.memory_probe:
+        form, case_index, export = args.memory_probe
+        if form not in PROBES:
+            raise SystemExit(f"--memory-probe {form}: one of {PROBES}")
+        print(json.dumps(memory_probe(form, int(case_index), Path(export))))
+        return
+
+    all_cases = cases()
+    plain = random_model("paper", 0)
+    tmp = tempfile.TemporaryDirectory()
+    export = Path(tmp.name) / "paper"
+    export_model(plain, export)
+    fast = cooptraj.load_model(export)  # the default (fast) form, from the export
+    eager: Dict[str, CoopTrajNet] = {"eager-fast": fast, "eager-plain": plain}
+    print(
+        f"paper network, {sum(p.numel() for p in plain.parameters()):,} parameters; "
+        f"torch {torch.__version__}; {args.reps} alternating reps, median ms"
+    )
 
     lines: List[str] = []
-    cases: List[Tuple[str, Dict[str, Any], int, int]] = [
-        ("largest", samples[largest], 1, 1),
-        ("median", samples[median], 1, 1),
-        ("16 around the median", cooptraj.collate([samples[i] for i in mid16]), 2, 16),
-    ]
-    for name, arrays, threads, batch_size in cases:
-        torch.set_num_threads(threads)
-        batch = cooptraj.to_torch(arrays)
-        lane_nodes = arrays["lane_ctr"].shape[0]
-        engine = engines[threads]
-        got = engine.predict(arrays)
-        with torch.no_grad():
-            want = model(batch)
-        err = max(max_rel(got.traj, want.traj.numpy()), max_rel(got.probs, want.probs.numpy()))
-        rust_ms = timed(lambda: engine.predict(arrays), args.reps)
-        rust_peak = peak_extra_mib(lambda: engine.predict(arrays))
-        torch_peak = peak_extra_mib(torch_run(model, batch))
-        torch_ms = {k: timed(torch_run(m, batch), args.reps) for k, m in variants.items()}
-        if not args.no_compile and batch_size == 1:
-            try:
-                if compiled is None:  # the plain (pure PyG) form: no native calls to break on
-                    compiled = torch.compile(plain, dynamic=True)
-                torch_ms["compile"] = timed(torch_run(compiled, batch), args.reps)
-            except Exception as e:  # noqa: BLE001 - report and go on without it
-                print(f"torch.compile failed here: {type(e).__name__}: {str(e)[:200]}")
-                args.no_compile = True
-        eager = {k: v for k, v in torch_ms.items() if k != "compile"}
-        best = min(eager, key=lambda k: eager[k])
+    for index, case in enumerate(all_cases):
+        torch.set_num_threads(case.threads)
+        batch = cooptraj.to_torch(case.arrays)
+        engine = cooptraj.Engine(export, threads=case.threads)
         print(
-            f"{name}: {lane_nodes} lane nodes, {len(arrays['actor_pos'])} actors, batch "
-            f"{batch_size}, {threads} thread(s): rust {rust_ms:.1f} ms; torch "
-            + ", ".join(f"{k} {v:.1f} ms" for k, v in torch_ms.items())
-            + f"; max relative difference {err:.1e}; peak memory above the resident set: "
-            f"rust {rust_peak:.0f} MiB, torch {torch_peak:.0f} MiB"
-            + (f"; {batch_size / rust_ms * 1e3:.1f} scenes/s in rust" if batch_size > 1 else "")
+            f"\n{case.name}: {case.lane_nodes} lane nodes, {len(case.arrays['actor_pos'])} "
+            f"actors, batch {case.batch}, {case.threads} thread(s)"
         )
-        lines.append(
-            f"infer_ms rust={rust_ms:.2f} torch={torch_ms[best]:.2f} "
-            f"ratio={torch_ms[best] / rust_ms:.2f} threads={threads} batch={batch_size} "
-            f"lane_nodes={lane_nodes} torch_impl={best}"
-            + (f" torch_compile={torch_ms['compile']:.2f}" if "compile" in torch_ms else "")
+        runners: Dict[str, Callable[[], Any]] = {"rust": lambda: engine.predict(case.arrays)}
+        runners.update({k: torch_runner(m, batch) for k, m in eager.items()})
+        if case.batch == 1 and not args.no_compile:
+            torch._dynamo.reset()  # compiled afresh for this case's fixed graph
+            for form, no_grad in (("plain", torch.inference_mode), ("fast", torch.no_grad)):
+                compiled = torch.compile(eager[f"eager-{form}"], dynamic=False)
+                runners[f"compile-{form}"] = torch_runner(compiled, batch, no_grad)
+        got = runners["rust"]()
+        failures: List[Tuple[str, float]] = []
+        report = []
+        for name, run in list(runners.items())[1:]:
+            t0 = time.perf_counter()
+            try:
+                want = run()
+            except Exception as e:  # noqa: BLE001 - a variant that cannot compile is reported
+                print(f"  {name} failed, not timed: {type(e).__name__}: {str(e)[:300]}")
+                del runners[name]
+                continue
+            if name.startswith("compile"):
+                print(f"  {name}: compiled in {time.perf_counter() - t0:.1f} s (first call)")
+            err = max(max_rel(got.traj, want.traj.numpy()), max_rel(got.probs, want.probs.numpy()))
+            report.append(f"{name} {err:.1e}")
+            if not err <= PARITY:
+                failures.append((name, err))
+        print("  max relative difference to rust: " + ", ".join(report))
+        for name, err in failures:
+            print(f"PARITY FAILED: {case.name}, {name}: max relative difference {err:.2e}")
+        if failures:
+            raise SystemExit(1)
+
+        ms = alternate(runners, args.reps)
+        print("  median ms: " + ", ".join(f"{k} {v:.1f}" for k, v in ms.items()))
+        memory = {form: measure_memory(form, index, export) for form in PROBES}
+        print(
+            "  peak memory above the resident set before the first call (fresh process; "
+            "file-backed part in brackets): "
+            + ", ".join(
+                f"{form} {m['peak_mib']:.0f} MiB ({m['file_mib']:.0f})"
+                for form, m in memory.items()
+            )
         )
-    profile(engines[1], samples[largest], model.config.d, model.config.head_width, args.reps)
+        if case.batch > 1:
+            print(f"  {case.batch / ms['rust'] * 1e3:.1f} scenes/s in rust")
+        torch_ms = {k: v for k, v in ms.items() if k != "rust"}
+        best_eager = min(eager, key=lambda k: torch_ms[k])
+        lines.append(infer_line(case, ms["rust"], torch_ms[best_eager], best_eager, "eager"))
+        best = min(torch_ms, key=lambda k: torch_ms[k])
+        if any(k.startswith("compile") for k in torch_ms):
+            lines.append(infer_line(case, ms["rust"], torch_ms[best], best, "all"))
+    largest = all_cases[0]
+    profile(
+        cooptraj.Engine(export, threads=1),
+        largest.arrays,
+        plain.config.d,
+        plain.config.head_width,
+        args.reps,
+    )
+    print()
     for line in lines:
         print(line)
 
