@@ -5,7 +5,7 @@
 //! the files exist and read; `model.json` is JSON with `format` `"cooptraj-model"` and a known
 //! `format_version`; its `architecture` is valid ([`Architecture::check`]); `model.safetensors`
 //! has the size and sha256 `model.json` records (a file of another export, or bytes changed since
-//! export, fail here; hashing costs about 4 ms per MB, BENCHMARKS.md) and parses as safetensors;
+//! export, fail here; its cost: `cargo bench --workspace --bench load`) and parses as safetensors;
 //! every tensor the architecture implies is present as `F32` with its shape, and there is no
 //! other tensor.
 
