@@ -368,7 +368,7 @@ mod tests {
             a.head_dim = 1 << 17;
         });
         assert!(
-            e.contains("architecture field d:") && e.contains("1..="),
+            e.contains("architecture field d: 1048576 is outside 2..=1024"),
             "{e}"
         );
         Architecture::paper(false).check().unwrap();
