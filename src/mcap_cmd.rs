@@ -73,5 +73,13 @@ pub fn predict(input: &Path, weights: &Path, maps: &Path, out: &Path) -> Result<
         n.after_time_back,
         n.no_agent
     );
+    let c = &report.coop_left_out;
+    println!(
+        "cooperative messages left out of a step: {} (sender not a kept actor at the step: {}; \
+         trajectory short of the 3 s horizon once re-based to the step: {})",
+        c.total(),
+        c.sender_not_kept,
+        c.trajectory_too_short
+    );
     Ok(())
 }

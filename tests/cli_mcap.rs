@@ -281,4 +281,8 @@ fn predict_prints_the_steps_it_did_not_predict() {
         ),
         "{stdout}"
     );
+    assert!(
+        stdout.contains("cooperative messages left out of a step: "),
+        "{stdout}"
+    );
 }

@@ -9,8 +9,10 @@
 //! chunk above [`MAX_RECORD_BYTES`] is read. A gap of more than 0.15 s between steps, or a step
 //! at or before the previous one's time, starts a new window (a new scene). A cooperative
 //! message applies to the steps within 0.15 s after it was sent (a trajectory's times are
-//! re-based to each step), and is forgotten after; its track must be one of the window's. Every
-//! step not predicted is counted, by reason ([`NotPredicted`]).
+//! re-based to each step), and is forgotten after; its sender must be among the latest tracked
+//! objects when it arrives. Every step not predicted is counted, by reason ([`NotPredicted`]),
+//! and so is every message a step leaves out ([`CoopLeftOut`]: its sender is no longer a kept
+//! actor, or a re-based trajectory falls short of the horizon).
 
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::fs::File;
@@ -19,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use graph_build::coop::messages::{CoopMessage, CoopMessages, STEP_S};
-use graph_build::graph::build::build_scene_graph_given;
+use graph_build::graph::build::{build_scene_graph_given, kept_actor};
 use graph_build::map::{LaneRecord, TurnDirection};
 use graph_build::scene::{ObjectType, HISTORY_STEPS};
 use graph_build::SceneGraph;
@@ -78,6 +80,24 @@ impl NotPredicted {
     }
 }
 
+/// Cooperative messages sent within 0.15 s before a predicted step that its graph leaves out,
+/// by reason: one per message and step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CoopLeftOut {
+    /// The sender is not a kept actor of the step's scene (not observed at the step, or beyond
+    /// 100 m of the AGENT): a vehicle that left, or one too far to be in the graph.
+    pub sender_not_kept: usize,
+    /// A trajectory that, its times re-based to the step, no longer reaches the 3 s horizon.
+    pub trajectory_too_short: usize,
+}
+
+impl CoopLeftOut {
+    /// Messages left out, all reasons.
+    pub fn total(&self) -> usize {
+        self.sender_not_kept + self.trajectory_too_short
+    }
+}
+
 /// What started the current window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum WindowStart {
@@ -97,6 +117,8 @@ pub struct PredictReport {
     pub messages: usize,
     /// Steps not predicted, by reason.
     pub not_predicted: NotPredicted,
+    /// Cooperative messages left out of a predicted step's graph, by reason.
+    pub coop_left_out: CoopLeftOut,
     /// One line per unknown topic (skipped: copied, not read).
     pub warnings: Vec<String>,
 }
@@ -220,8 +242,13 @@ impl History {
 
     /// The cooperative messages that apply at `now`: sent within the last 0.15 s, trajectories
     /// re-based to `now` (points no longer ahead dropped; a trajectory that then ends before the
-    /// horizon is left out). `source_name` names them in errors.
-    fn messages_at(&self, now: u64, source_name: String) -> CoopMessages {
+    /// horizon is left out, and counted in `left_out`). `source_name` names them in errors.
+    fn messages_at(
+        &self,
+        now: u64,
+        source_name: String,
+        left_out: &mut CoopLeftOut,
+    ) -> CoopMessages {
         let mut out = CoopMessages {
             by_track: Default::default(),
             source_name,
@@ -241,6 +268,7 @@ impl History {
                         .filter(|&(t, _)| t > 0.0)
                         .collect();
                     if ahead.last().is_none_or(|&(t, _)| t < horizon - 1e-9) {
+                        left_out.trajectory_too_short += 1;
                         continue;
                     }
                     CoopMessage::Trajectory(ahead)
@@ -523,14 +551,21 @@ impl Pass<'_> {
             return Ok(());
         };
         let now = self.history.window.back().expect("a full window").time;
-        let messages = self
-            .history
-            .messages_at(now, self.input.display().to_string());
         let build = |e| Error::Build {
             path: self.input.clone(),
             position: Some(position.clone()),
             source: Box::new(e),
         };
+        let norm = graph_build::normalize(&scene).map_err(build)?;
+        let left_out = &mut self.report.coop_left_out;
+        let mut messages =
+            self.history
+                .messages_at(now, self.input.display().to_string(), left_out);
+        let applied = messages.by_track.len();
+        messages
+            .by_track
+            .retain(|track, _| kept_actor(&scene, &norm, track).is_some());
+        left_out.sender_not_kept += applied - messages.by_track.len();
         let graph = build_scene_graph_given(&scene, &map, &messages).map_err(build)?;
         let prediction = self.model.predict(&graph).map_err(|source| Error::Infer {
             path: self.input.clone(),
@@ -550,14 +585,7 @@ impl Pass<'_> {
             now,
             &predictions_json(&step),
         )?;
-        let frame = graph_build::normalize(&scene)
-            .map_err(|e| Error::Build {
-                path: self.input.clone(),
-                position: Some(position.clone()),
-                source: Box::new(e),
-            })?
-            .frame;
-        let crop = map.crop(&frame);
+        let crop = map.crop(&norm.frame);
         let lanes: Vec<&[[f64; 2]]> = crop.iter().map(|&l| map.centerline(l as usize)).collect();
         let update = scene_update(&step.graph, &step.prediction, &lanes, time);
         self.out
@@ -699,7 +727,9 @@ mod tests {
                 .insert(format!("sender{k}"), (t, path.clone(), position(t)));
             assert_eq!(h.coop.len(), (k as usize + 1).min(2), "step {k}");
             assert_eq!(
-                h.messages_at(t, "log".into()).by_track.len(),
+                h.messages_at(t, "log".into(), &mut CoopLeftOut::default())
+                    .by_track
+                    .len(),
                 h.coop.len(),
                 "step {k}"
             );
@@ -714,7 +744,7 @@ mod tests {
         h.push(last + STEP_NS, objects(3));
         assert!(h.coop.contains_key("ahead"));
         assert!(!h
-            .messages_at(last + STEP_NS, "log".into())
+            .messages_at(last + STEP_NS, "log".into(), &mut CoopLeftOut::default())
             .by_track
             .contains_key("ahead"));
         // The time goes back: a new window, every message forgotten. Then a gap.

@@ -716,3 +716,80 @@ fn a_chunk_that_compresses_a_thousandfold_is_read() {
     assert_eq!(log.len(), 1);
     assert_eq!(log[0].4, text.as_bytes());
 }
+
+#[test]
+fn a_message_whose_sender_the_step_does_not_keep_is_left_out_and_counted() {
+    use mcap_io::predict_log::CoopLeftOut;
+    let map = SchemaSpec::json(MAP_SCHEMA, &map_schema());
+    let objects = SchemaSpec::json(OBJECTS_SCHEMA, &objects_schema());
+    let coop = SchemaSpec::json(COOP_SCHEMA, &coop_schema());
+    let t0 = 5_000_000_000_000u64;
+    let time = |t: u64| {
+        format!(
+            r#"{{"sec": {}, "nsec": {}}}"#,
+            t / 1_000_000_000,
+            t % 1_000_000_000
+        )
+    };
+    let mut log = vec![(MAP_TOPIC, map, inline_map(&syn_lanes()), t0)];
+    // a (AGENT) and b for 21 steps; c for the first 20 only (it leaves after step 19).
+    for k in 0..21u64 {
+        let (t, x) = (t0 + k * STEP_NS, 50.0 + k as f64);
+        let c = if k < 20 {
+            format!(
+                r#", {{"id": "c", "type": "OTHERS", "x": {}, "y": 3.4}}"#,
+                x - 15.0
+            )
+        } else {
+            String::new()
+        };
+        let text = format!(
+            r#"{{"timestamp": {}, "frame_id": "map", "objects": [
+                {{"id": "a", "type": "AGENT", "x": {x}, "y": 0.2}},
+                {{"id": "b", "type": "OTHERS", "x": {}, "y": 3.4}}{c}]}}"#,
+            time(t),
+            x + 12.0
+        );
+        log.push((OBJECTS_TOPIC, objects.clone(), text, t));
+        if k == 19 {
+            // At step 19: b sends a 3.0 s trajectory, c its path.
+            let points: Vec<String> = (1..=30)
+                .map(|j| {
+                    let s = j as f64 * 0.1;
+                    format!(r#"{{"t": {s:.1}, "x": {}, "y": 3.5}}"#, x + 12.0 + 10.0 * s)
+                })
+                .collect();
+            let trajectory = format!(
+                r#"{{"timestamp": {}, "frame_id": "map", "id": "b", "kind": "trajectory",
+                    "points": [{}]}}"#,
+                time(t),
+                points.join(", ")
+            );
+            let path = format!(
+                r#"{{"timestamp": {}, "frame_id": "map", "id": "c", "kind": "path",
+                    "points": [{{"x": {}, "y": 3.5}}, {{"x": {}, "y": 3.5}}]}}"#,
+                time(t),
+                x,
+                x + 20.0
+            );
+            log.push((COOP_TOPIC, coop.clone(), trajectory, t));
+            log.push((COOP_TOPIC, coop.clone(), path, t));
+        }
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (r, steps) = predict_syn(tmp.path(), &log);
+    assert_eq!(r.predictions, 2);
+    // Step 19: both apply (b a trajectory, c a path). Step 20 (0.1 s later, within their
+    // validity): c is gone, and b's trajectory re-based ends at 2.9 s, short of the horizon.
+    assert_eq!(steps[0].graph.actors.ids, ["a", "b", "c"]);
+    assert_eq!(steps[0].graph.actors.kind, vec![0, 2, 1]);
+    assert_eq!(steps[1].graph.actors.ids, ["a", "b"]);
+    assert_eq!(steps[1].graph.actors.kind, vec![0, 0]);
+    assert_eq!(
+        r.coop_left_out,
+        CoopLeftOut {
+            sender_not_kept: 1,
+            trajectory_too_short: 1,
+        }
+    );
+}

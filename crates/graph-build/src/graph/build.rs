@@ -106,8 +106,8 @@ pub fn cooperative_parts(
     Ok(actor_parts(scene, norm, &futures, &coop.kinds, &q))
 }
 
-/// The kept actor each given message is for: (actor index in `norm.actors`, message), in the
-/// messages' (track id) order. The one check of given messages against a scene, whatever reads
+/// The kept actor each given message is for ([`kept_actor`]): (actor index in `norm.actors`,
+/// message), in the messages' (track id) order. The one check of given messages against a scene, whatever reads
 /// them: [`given_parts`] (`cooptraj predict --coop`, `mcap predict`) and `mcap convert --coop`
 /// call it before building or writing anything.
 ///
@@ -118,29 +118,32 @@ pub fn given_actors<'m>(
     norm: &Normalized,
     messages: &'m CoopMessages,
 ) -> Result<Vec<(usize, &'m CoopMessage)>> {
-    let n = norm.actors.len();
     messages
         .by_track
         .iter()
         .map(|(track, message)| {
-            let a = (0..n)
-                .find(|&a| scene.track_ids[norm.actors.track[a] as usize].0 == *track)
-                .ok_or_else(|| {
-                    let known = scene.track_ids.iter().any(|t| t.0 == *track);
-                    messages.error(
-                        track,
-                        if known {
-                            "this track is not a kept actor of the scene (not observed at step \
-                             19, or beyond 100 m of the AOI)"
-                                .into()
-                        } else {
-                            format!("no track {track:?} in scene {}", scene.name)
-                        },
-                    )
-                })?;
+            let a = kept_actor(scene, norm, track).ok_or_else(|| {
+                let known = scene.track_ids.iter().any(|t| t.0 == *track);
+                messages.error(
+                    track,
+                    if known {
+                        "this track is not a kept actor of the scene (not observed at step 19, \
+                         or beyond 100 m of the AOI)"
+                            .into()
+                    } else {
+                        format!("no track {track:?} in scene {}", scene.name)
+                    },
+                )
+            })?;
             Ok((a, message))
         })
         .collect()
+}
+
+/// The kept actor (index in `norm.actors`) of the track `track`; `None` when the scene does not
+/// have the track or does not keep it (not observed at step 19, or beyond 100 m of the AOI).
+pub fn kept_actor(scene: &Scene, norm: &Normalized, track: &str) -> Option<usize> {
+    (0..norm.actors.len()).find(|&a| scene.track_ids[norm.actors.track[a] as usize].0 == track)
 }
 
 /// The actor, path and trajectory arrays of a normalised scene with given messages: a path
