@@ -10,7 +10,7 @@ use graph_build::{MapDir, Sampling};
 
 #[path = "common/cli.rs"]
 mod cli;
-use cli::{cooptraj, fixture_dirs, npy_bytes, read_npz, root};
+use cli::{cooptraj, fixture_dirs, folder_files, npy_bytes, read_npz, root};
 
 /// The documented (dtype, shape) of every array: `docs/graph-format.md` table rows.
 fn documented() -> BTreeMap<String, (String, Vec<String>)> {
@@ -142,18 +142,7 @@ fn folder_mode_is_the_same_on_one_or_two_threads() {
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stdout).contains("wrote 5 graphs"));
-        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
-            .unwrap()
-            .map(|e| {
-                let p = e.unwrap().path();
-                (
-                    p.file_name().unwrap().to_string_lossy().into_owned(),
-                    std::fs::read(&p).unwrap(),
-                )
-            })
-            .collect();
-        files.sort();
-        outputs.push(files);
+        outputs.push(folder_files(&out));
     }
     assert_eq!(outputs[0].len(), 5);
     assert!(outputs[0] == outputs[1], "byte-identical files");

@@ -13,7 +13,7 @@ use infer::Model;
 
 #[path = "common/cli.rs"]
 mod cli;
-use cli::{cooptraj, fixture_dirs, npy_bytes, read_npz, root};
+use cli::{cooptraj, fixture_dirs, folder_files, npy_bytes, read_npz, root};
 
 fn weights() -> PathBuf {
     root().join("models/small-synth-v2")
@@ -259,21 +259,6 @@ fn scene_folder(dir: &std::path::Path, broken: bool) -> PathBuf {
     dir.to_path_buf()
 }
 
-fn sorted_files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let p = e.unwrap().path();
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
-    files
-}
-
 #[test]
 fn a_broken_scene_among_good_ones_is_named_and_the_others_are_written() {
     // The truth: the same good scenes predicted in a folder without the broken one.
@@ -306,7 +291,7 @@ fn a_broken_scene_among_good_ones_is_named_and_the_others_are_written() {
         } else {
             assert!(run.status.success(), "{err}");
         }
-        outputs.push(sorted_files(&out));
+        outputs.push(folder_files(&out));
     }
     assert_eq!(outputs[0].len(), 10, "a .json and an .npz per good scene");
     assert_eq!(outputs[0], outputs[1]);

@@ -29,6 +29,22 @@ pub fn cooptraj(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Every file of `dir` as (name, bytes), sorted by name.
+pub fn folder_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
 /// One parsed .npy: descr, shape, raw little-endian data.
 pub struct Npy {
     pub descr: String,
