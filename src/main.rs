@@ -254,9 +254,9 @@ fn main() -> ExitCode {
                 coop,
                 out,
             } => (|| {
-                output_check::check_mcap_convert(&input, &maps, coop.coop.as_deref(), &out)?;
-                let coop = coop_source(coop)?;
                 let files = scene_files(std::slice::from_ref(&input))?;
+                output_check::check_mcap_convert(&files, &maps, coop.coop.as_deref(), &out)?;
+                let coop = coop_source(coop)?;
                 mcap_cmd::convert(&files, &maps, &coop, &out)
             })(),
             McapCommand::Predict {
@@ -319,14 +319,23 @@ fn main() -> ExitCode {
                 Ok(t) => t,
                 Err(e) => return report(Err(e.into())),
             };
-            match out.as_deref().filter(|_| !time) {
-                Some(out) => output_check::check_graph(&input, &maps, out),
-                None => Ok(()),
-            }
-            .and_then(|()| {
-                run_graph(&input, &maps, out.as_deref(), &sampling, time, threads)
-                    .map_err(Into::into)
-            })
+            (|| {
+                let files = scene_files(std::slice::from_ref(&input))?;
+                let folder = input.is_dir();
+                if let Some(out) = out.as_deref().filter(|_| !time) {
+                    output_check::check_graph(&files, folder, &maps, out)?;
+                }
+                run_graph(
+                    &files,
+                    folder,
+                    &maps,
+                    out.as_deref(),
+                    &sampling,
+                    time,
+                    threads,
+                )
+                .map_err(Into::into)
+            })()
         }
     };
     report(result)
@@ -417,8 +426,11 @@ fn run_synth(out: &Path, scenes: usize, seed: u64) -> graph_build::Result<()> {
     Ok(())
 }
 
+/// `cooptraj graph` of the scene files `files`: one `.npz` at `out`, or one per scene in the
+/// folder `out` when the input was a folder (`folder`).
 fn run_graph(
-    input: &Path,
+    files: &[PathBuf],
+    folder: bool,
     maps: &Path,
     out: Option<&Path>,
     sampling: &Sampling,
@@ -427,17 +439,12 @@ fn run_graph(
 ) -> graph_build::Result<()> {
     sampling.config.validate()?;
     let maps = MapDir::open(maps)?;
-    let files = if input.is_dir() {
-        list_scenes(input)?
-    } else {
-        vec![input.to_path_buf()]
-    };
     if time {
-        return time_graphs(&files, &maps, sampling);
+        return time_graphs(files, &maps, sampling);
     }
     let out = out.expect("clap requires --out without --time");
-    if !input.is_dir() {
-        return write_npz(out, &build_file(input, &maps, sampling)?.into_arrays());
+    if !folder {
+        return write_npz(out, &build_file(&files[0], &maps, sampling)?.into_arrays());
     }
     std::fs::create_dir_all(out).map_err(|e| graph_build::Error::io(out, e))?;
     let bar = progress_bar(files.len(), "graph");

@@ -11,7 +11,6 @@
 
 use std::path::{Path, PathBuf};
 
-use graph_build::dataset::list_scenes;
 use graph_build::MapDir;
 
 use crate::CliError;
@@ -135,16 +134,6 @@ pub fn weights_files(weights: &Path) -> Vec<PathBuf> {
     ]
 }
 
-/// The scene files of `input` (a CSV file, or a folder of them); none when a folder cannot be
-/// listed (the command reports that itself).
-fn scene_files(input: &Path) -> Vec<PathBuf> {
-    if input.is_dir() {
-        list_scenes(input).unwrap_or_default()
-    } else {
-        vec![input.to_path_buf()]
-    }
-}
-
 /// The file stem of a scene file: the name of its outputs (`<scene>.npz`, ...).
 fn stem(file: &Path) -> String {
     file.file_stem()
@@ -157,14 +146,18 @@ fn as_paths(files: &[PathBuf]) -> Vec<&Path> {
     files.iter().map(PathBuf::as_path).collect()
 }
 
-/// `cooptraj graph INPUT --maps MAPS --out OUT`: OUT is FILE.npz for a scene file, a folder of
-/// `<scene>.npz` for a folder.
-pub fn check_graph(input: &Path, maps: &Path, out: &Path) -> Result<(), CliError> {
-    let scenes = scene_files(input);
-    let mut inputs = as_paths(&scenes);
+/// `cooptraj graph INPUT --maps MAPS --out OUT` of the scene files `scenes`: OUT is FILE.npz
+/// for a scene file, a folder of `<scene>.npz` for a folder (`folder`).
+pub fn check_graph(
+    scenes: &[PathBuf],
+    folder: bool,
+    maps: &Path,
+    out: &Path,
+) -> Result<(), CliError> {
+    let mut inputs = as_paths(scenes);
     let maps = map_files(maps);
     inputs.extend(as_paths(&maps));
-    if input.is_dir() {
+    if folder {
         let names: Vec<String> = scenes.iter().map(|s| format!("{}.npz", stem(s))).collect();
         check_output_files_in("--out", out, &names, &inputs)
     } else {
@@ -172,16 +165,15 @@ pub fn check_graph(input: &Path, maps: &Path, out: &Path) -> Result<(), CliError
     }
 }
 
-/// `cooptraj mcap convert INPUT --maps MAPS [--coop FILE] -o OUT`.
+/// `cooptraj mcap convert INPUT --maps MAPS [--coop FILE] -o OUT` of the scene files `scenes`.
 pub fn check_mcap_convert(
-    input: &Path,
+    scenes: &[PathBuf],
     maps: &Path,
     coop: Option<&Path>,
     out: &Path,
 ) -> Result<(), CliError> {
-    let scenes = scene_files(input);
     let maps = map_files(maps);
-    let mut inputs = as_paths(&scenes);
+    let mut inputs = as_paths(scenes);
     inputs.extend(as_paths(&maps));
     inputs.extend(coop);
     check_output("-o", out, &inputs)
