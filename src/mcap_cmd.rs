@@ -1,22 +1,22 @@
 //! `cooptraj mcap convert` and `cooptraj mcap predict` (crate `mcap-io`): progress bars and the
 //! printed summary.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use graph_build::coop::source::CoopSource;
 use graph_build::MapDir;
 
-use crate::CliError;
+use crate::cooperative::CoopChoice;
+use crate::inputs::{progress_bar, scene_files};
+use crate::{bundled_weights, output_check, CliError};
 
-pub fn convert(
-    files: &[PathBuf],
-    maps: &Path,
-    coop: &CoopSource,
-    out: &Path,
-) -> Result<(), CliError> {
+/// `cooptraj mcap convert`: the scenes of `input` (a file or a folder) into the log `out`.
+pub fn convert(input: &Path, maps: &Path, coop: CoopChoice, out: &Path) -> Result<(), CliError> {
+    let files = scene_files(&[input.to_path_buf()])?;
+    output_check::check_mcap_convert(&files, maps, coop.coop.as_deref(), out)?;
+    let coop = coop.source()?;
     let maps = MapDir::open(maps)?;
-    let bar = crate::progress_bar(files.len(), "convert");
-    let report = mcap_io::convert::convert(files, &maps, coop, out, |_| bar.inc(1))?;
+    let bar = progress_bar(files.len(), "convert");
+    let report = mcap_io::convert::convert(&files, &maps, &coop, out, |_| bar.inc(1))?;
     bar.finish_and_clear();
     println!(
         "wrote {} ({} scenes, {} messages)",
@@ -27,15 +27,17 @@ pub fn convert(
     Ok(())
 }
 
+/// `cooptraj mcap predict`: every step of the log `input` with 2 s of history, predicted into
+/// the log `out`.
 pub fn predict(
     input: &Path,
     weights: Option<&Path>,
     maps: &Path,
     out: &Path,
 ) -> Result<(), CliError> {
-    let folder = crate::bundled_weights::chosen_folder(weights);
-    crate::output_check::check_mcap_predict(input, folder.as_deref(), maps, out)?;
-    let weights = crate::bundled_weights::load(weights)?;
+    let folder = bundled_weights::chosen_folder(weights);
+    output_check::check_mcap_predict(input, folder.as_deref(), maps, out)?;
+    let weights = bundled_weights::load(weights)?;
     eprintln!("{}", weights.describe());
     let model = weights.model;
     let bar = indicatif::ProgressBar::new(0).with_style(

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use graph_build::argoverse1::csv::read_scene;
 use graph_build::atomic_write::write_atomic;
+use graph_build::batch::resolve_threads;
 use graph_build::coop::sample::CoopConfig;
 use graph_build::coop::source::CoopSource;
 use graph_build::dataset::build_file;
@@ -18,13 +19,38 @@ use infer::metrics::{aoi_errors, AoiErrors};
 use infer::{Model, Prediction};
 use scene_plot::{write_plot, Modes, ScenePlot};
 
-use crate::CliError;
+use crate::inputs::{progress_bar, scene_files};
+use crate::{bundled_weights, output_check, CliError, PredictArgs};
 
-/// The options of `cooptraj predict`.
-pub struct PredictArgs {
+/// Runs `cooptraj predict` with its parsed arguments: the inputs are listed and the outputs
+/// checked before any work ([`output_check::check_predict`]).
+pub fn command(args: PredictArgs) -> Result<(), CliError> {
+    let threads = resolve_threads(args.threads)?;
+    let files = scene_files(std::slice::from_ref(&args.input))?;
+    output_check::check_predict(
+        &files,
+        &args.maps,
+        bundled_weights::chosen_folder(args.weights.as_deref()).as_deref(),
+        args.coop.coop.as_deref(),
+        &args.out,
+        args.plot.as_deref(),
+    )?;
+    run(&PredictJob {
+        files,
+        maps: args.maps,
+        weights: args.weights,
+        coop: args.coop.source()?,
+        out: args.out,
+        plot: args.plot,
+        threads,
+    })
+}
+
+/// The resolved options of a `cooptraj predict` run.
+pub struct PredictJob {
     pub files: Vec<PathBuf>,
     pub maps: PathBuf,
-    /// `--weights`; `None`: the default ([`crate::bundled_weights::load`]).
+    /// `--weights`; `None`: the default ([`bundled_weights::load`]).
     pub weights: Option<PathBuf>,
     pub coop: CoopSource,
     pub out: PathBuf,
@@ -44,7 +70,7 @@ struct Scene {
 /// table row as soon as its group is done, so memory does not grow with the number of scenes.
 /// A scene that fails is named and skipped; the others are still written, and the command
 /// fails at the end, naming how many failed.
-pub fn run(args: &PredictArgs) -> Result<(), CliError> {
+pub fn run(args: &PredictJob) -> Result<(), CliError> {
     if let CoopSource::Given(_) = args.coop {
         if args.files.len() != 1 {
             return Err(CliError::Usage(format!(
@@ -59,7 +85,7 @@ pub fn run(args: &PredictArgs) -> Result<(), CliError> {
         .map(|p| PlotTarget::new(p, args.files.len()))
         .transpose()?;
     let maps = MapDir::open(&args.maps)?;
-    let weights = crate::bundled_weights::load(args.weights.as_deref())?;
+    let weights = bundled_weights::load(args.weights.as_deref())?;
     eprintln!("{}", weights.describe());
     let model = weights.model.with_threads(args.threads);
     std::fs::create_dir_all(&args.out).map_err(|e| graph_build::Error::io(&args.out, e))?;
@@ -75,7 +101,7 @@ pub fn run(args: &PredictArgs) -> Result<(), CliError> {
         seed: 0,
         epoch: 0,
     };
-    let bar = crate::progress_bar(args.files.len(), "predict");
+    let bar = progress_bar(args.files.len(), "predict");
     let mut table = ErrorTable::default();
     let (mut written, mut failed) = (0, 0);
     for group in args.files.chunks(4 * args.threads.max(1)) {
