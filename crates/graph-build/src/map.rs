@@ -287,3 +287,9 @@ fn lane_box(centerline: &[[f64; 2]]) -> Aabb {
         Vector::new(hi[0] + LANE_HALF_WIDTH_M, hi[1] + LANE_HALF_WIDTH_M),
     )
 }
+
+/// The index of `map_lane` in the ascending cropped `lanes` (as [`LaneMap::crop`] returns them),
+/// if it is cropped.
+pub fn cropped_index(lanes: &[u32], map_lane: u32) -> Option<usize> {
+    lanes.binary_search(&map_lane).ok()
+}

@@ -5,7 +5,7 @@ use graph_build::graph::fusion_kinds::{Fusion, NodeType};
 use graph_build::SceneGraph;
 
 use crate::lane_conv::{LayerRows, Relations};
-use crate::model::{Model, Module};
+use crate::module_order::Module;
 
 /// The lane rows each lane module computes: every row, or with pruning only those the network
 /// reads later, found backwards from the modules that read lanes (L2A, L2P: the sources of their
@@ -32,24 +32,23 @@ impl LanePlan {
 
     pub(crate) fn build(
         &mut self,
-        model: &Model,
+        mapnet_layers: usize,
+        modules: &[(String, Module)],
         graph: &SceneGraph,
         rel: &Relations,
         prune: bool,
     ) {
-        let l2l_layers = model
-            .modules
+        let l2l_layers = modules
             .iter()
             .find_map(|(_, m)| match m {
                 Module::L2l(b) => Some(b.layers()),
                 _ => None,
             })
             .unwrap_or(0);
-        self.mapnet
-            .resize_with(model.mapnet.layers(), Default::default);
+        self.mapnet.resize_with(mapnet_layers, Default::default);
         self.l2l.resize_with(l2l_layers, Default::default);
         self.fusion_rows
-            .resize_with(model.modules.len(), Default::default);
+            .resize_with(modules.len(), Default::default);
         for (on, rows) in &mut self.fusion_rows {
             *on = false;
             rows.clear();
@@ -77,7 +76,7 @@ impl LanePlan {
                 std::mem::swap(need, next);
             }
         };
-        for (m, (_, module)) in model.modules.iter().enumerate().rev() {
+        for (m, (_, module)) in modules.iter().enumerate().rev() {
             match module {
                 Module::L2l(_) => block_rows(l2l, need),
                 Module::P2p(_) => {}

@@ -51,6 +51,7 @@ pub mod lane_conv;
 mod lane_plan;
 pub mod metrics;
 pub mod model;
+mod module_order;
 pub mod prediction;
 pub mod profile;
 pub mod tcn;

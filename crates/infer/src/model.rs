@@ -7,6 +7,7 @@ use std::sync::Mutex;
 
 use graph_build::batch::run_indexed;
 use graph_build::graph::fusion_kinds::{Fusion, NodeType};
+use graph_build::scene::NOW_STEP;
 use graph_build::{Batch, SceneGraph};
 
 use crate::architecture::Architecture;
@@ -14,23 +15,12 @@ use crate::dense::{relu, Linear};
 use crate::encoder::NodeEncoder;
 use crate::error::{Error, Result};
 use crate::export::Export;
-use crate::fusion::{FusionEdges, FusionModule, FusionScratch};
+use crate::fusion::{FusionEdges, FusionScratch};
 use crate::lane_conv::{LaneConvBlock, LaneConvScratch, LayerRows, Relations};
 use crate::lane_plan::LanePlan;
+use crate::module_order::{modules_from_export, Module};
 use crate::prediction::Prediction;
 use crate::tcn::{Tcn, TcnScratch, STEPS};
-
-/// Step index of "now" in the actor sequence.
-const NOW_STEP: usize = 19;
-
-/// One module after MapNet.
-#[derive(Debug, Clone)]
-pub(crate) enum Module {
-    L2l(LaneConvBlock),
-    P2p(LaneConvBlock),
-    /// A fusion module and the index of its edge set in [`Fusion::KINDS`].
-    Fusion(FusionModule, usize),
-}
 
 /// The network, loaded from an export; `Sync`, so one model serves many threads.
 #[derive(Debug)]
@@ -87,36 +77,7 @@ impl Model {
     pub fn from_export(export: &Export) -> Result<Self> {
         let arch = export.architecture.clone();
         let lane_rel = arch.lane_relations();
-        let mut modules = Vec::new();
-        for name in &arch.modules {
-            let module = match name.as_str() {
-                "l2l" => Module::L2l(LaneConvBlock::from_export(
-                    export,
-                    "l2l",
-                    &lane_rel,
-                    arch.lane_layers,
-                )?),
-                "p2p" => Module::P2p(LaneConvBlock::from_export(
-                    export,
-                    "p2p",
-                    &arch.path_relations(),
-                    arch.path_layers,
-                )?),
-                other => {
-                    let k = Fusion::KINDS
-                        .iter()
-                        .position(|(n, _, _)| *n == other)
-                        .ok_or(Error::Architecture {
-                            name: "modules",
-                            detail: format!("unknown module {other:?}"),
-                        })?;
-                    let edge_dim = Fusion::attr_dim(Fusion::KINDS[k].1);
-                    let m = FusionModule::from_export(export, other, edge_dim, arch.fusion_layers)?;
-                    Module::Fusion(m, k)
-                }
-            };
-            modules.push((name.clone(), module));
-        }
+        let modules = modules_from_export(export, &arch, &lane_rel)?;
         let d = arch.d;
         Ok(Model {
             tcn: Tcn::from_export(export)?,
@@ -276,7 +237,7 @@ impl Model {
             nl,
         )?;
         let mut plan = std::mem::take(&mut ws.plan);
-        plan.build(self, graph, &lane_rel, prune);
+        plan.build(self.mapnet.layers(), &self.modules, graph, &lane_rel, prune);
         let result = self.forward_modules(graph, ws, trace, &lane_rel, &plan);
         ws.plan = plan;
         result
@@ -423,7 +384,7 @@ impl Model {
             l.ctr.len(),
         )?;
         let mut plan = LanePlan::default();
-        plan.build(self, graph, &rel, true);
+        plan.build(self.mapnet.layers(), &self.modules, graph, &rel, true);
         Ok(plan)
     }
 

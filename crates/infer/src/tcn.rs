@@ -5,14 +5,14 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef};
 
+use crate::dense::GN_EPS;
 use crate::error::{Error, Result};
 use crate::export::Export;
 use crate::weights::Weights;
 
-/// Steps of an actor sequence (20 observed + 30 future).
-pub const STEPS: usize = 50;
-/// GroupNorm epsilon (SPEC 4).
-const EPS: f32 = 1e-5;
+/// Steps of an actor sequence (20 observed + 30 future): the graph builder's
+/// [`TOTAL_STEPS`](graph_build::scene::TOTAL_STEPS).
+pub const STEPS: usize = graph_build::scene::TOTAL_STEPS;
 
 /// One convolution + GroupNorm layer.
 #[derive(Debug, Clone)]
@@ -171,7 +171,7 @@ fn group_norm(x: &mut [f32], channels: usize, weight: &[f32], bias: &[f32]) {
     let n = x.len() as f64;
     let mean = x.iter().map(|&v| v as f64).sum::<f64>() / n;
     let var = x.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
-    let inv = 1.0 / (var + EPS as f64).sqrt();
+    let inv = 1.0 / (var + GN_EPS as f64).sqrt();
     let per = x.len() / channels;
     for (c, row) in x.chunks_exact_mut(per).enumerate() {
         let (w, b) = (weight[c] as f64 * inv, bias[c] as f64);

@@ -3,6 +3,7 @@
 
 use std::fmt::Write;
 
+use graph_build::scene::{NOW_STEP as NOW, TOTAL_STEPS as STEPS};
 use graph_build::SceneGraph;
 
 use crate::{Modes, ScenePlot};
@@ -17,9 +18,6 @@ const HEADER_PX: f64 = 64.0;
 const MIN_VIEW_M: f64 = 60.0;
 /// Margin around the fitted points, metres.
 const MARGIN_M: f64 = 12.0;
-
-const STEPS: usize = 50;
-const NOW: usize = 19;
 
 /// Metres to pixels.
 struct View {

@@ -1,31 +1,14 @@
-//! A folder of Argoverse 1 city maps: the official file naming ([`map_file_name`],
-//! [`parse_map_file_name`]) and [`MapDir`], which finds a city's map by that name and reads it
-//! once.
+//! A folder of Argoverse 1 city maps: [`MapDir`] finds a city's map by its official file name
+//! ([`super::map_name`]) and reads it once.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
+use super::map_name::parse_map_file_name;
 use super::map_xml::read_map;
 use crate::error::{Error, Result};
 use crate::map::LaneMap;
 use crate::scene::City;
-
-/// The official map file name for a city and map id.
-pub fn map_file_name(city: &str, map_id: u32) -> String {
-    format!("pruned_argoverse_{city}_{map_id}_vector_map.xml")
-}
-
-/// Splits `pruned_argoverse_<CITY>_<ID>_vector_map.xml` into (city, id).
-pub fn parse_map_file_name(name: &str) -> Option<(&str, u32)> {
-    let rest = name
-        .strip_prefix("pruned_argoverse_")?
-        .strip_suffix("_vector_map.xml")?;
-    let (city, id) = rest.rsplit_once('_')?;
-    if city.is_empty() {
-        return None;
-    }
-    Some((city, id.parse().ok()?))
-}
 
 /// A folder of city maps, found by the official naming pattern; each map is read on first use
 /// and then shared (safe to use from several threads).

@@ -12,7 +12,7 @@ use std::path::Path;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 
-use super::map_dir::parse_map_file_name;
+use super::map_name::parse_map_file_name;
 use crate::error::{Error, Result};
 use crate::map::{LaneMap, LaneRecord, TurnDirection};
 use crate::scene::{City, MAX_ABS_COORD_M};

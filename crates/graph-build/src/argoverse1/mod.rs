@@ -3,4 +3,5 @@
 
 pub mod csv;
 pub mod map_dir;
+pub mod map_name;
 pub mod map_xml;

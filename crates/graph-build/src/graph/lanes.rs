@@ -5,7 +5,7 @@
 use super::dilate::{dilations, Csr};
 use super::left_right::{side_edges, Side};
 use crate::frame::Frame;
-use crate::map::{LaneMap, TurnDirection};
+use crate::map::{cropped_index, LaneMap, TurnDirection};
 
 /// Number of pre/suc dilation levels: 1, 2, 4, 8, 16, 32.
 pub const LANE_DILATIONS: usize = 6;
@@ -49,11 +49,6 @@ impl LaneGraph {
     pub fn cropped_index(&self, map_lane: u32) -> Option<usize> {
         cropped_index(&self.lanes, map_lane)
     }
-}
-
-/// The index of `map_lane` in the ascending cropped `lanes`, if it is cropped.
-pub fn cropped_index(lanes: &[u32], map_lane: u32) -> Option<usize> {
-    lanes.binary_search(&map_lane).ok()
 }
 
 /// Builds the lane nodes, dilated pre/suc edges and left/right edges for the cropped `lanes`

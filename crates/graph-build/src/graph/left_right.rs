@@ -10,8 +10,7 @@
 //! centres, headings `atan2` of the f32 segment vectors, and the constants are f32.
 
 use super::dilate::Csr;
-use super::lanes::cropped_index;
-use crate::map::{LaneMap, NO_LANE};
+use crate::map::{cropped_index, LaneMap, NO_LANE};
 
 /// Left/right search distance, metres (strict `<`; the paper's "6 m for L2L").
 pub const CROSS_DIST_M: f32 = 6.0;

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::argoverse1::map_dir::{map_file_name, parse_map_file_name};
+use crate::argoverse1::map_name::{map_file_name, parse_map_file_name};
 use crate::argoverse1::{csv, map_xml};
 use crate::atomic_write::write_atomic;
 use crate::error::{Error, Result};
