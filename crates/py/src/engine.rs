@@ -9,25 +9,8 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{arrays_from_dict, class_of, graph_from_dict, guard, raise, threads_arg};
-
-fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
-    use infer::Error;
-    r.or_else(|e| {
-        let class = match &e {
-            Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-                "DataFileNotFoundError"
-            }
-            Error::Io { .. } => "DataIOError",
-            Error::Format { .. } | Error::Architecture { .. } | Error::Tensor { .. } => {
-                "WeightsError"
-            }
-            Error::InvalidArgument { .. } => "ArgumentError",
-            Error::Graph(g) => class_of(g),
-        };
-        raise(py, class, e.to_string())
-    })
-}
+use crate::errors::{guard, to_py};
+use crate::{arrays_from_dict, graph_from_dict, threads_arg};
 
 /// faer's GEMM rate (GFLOP/s) for `[m, k] x [k, n]` on one thread, median of `runs`
 /// (`infer::profile::gemm_gflops`), with the GIL released.

@@ -7,14 +7,10 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
-use crate::{guard, raise};
+use crate::errors::{guard, raise, to_py};
 
 /// A NumPy int64 vector owned by Python.
 type Int64Array<'py> = Bound<'py, PyArray1<i64>>;
-
-fn to_py<T>(py: Python<'_>, r: infer::Result<T>) -> PyResult<T> {
-    r.or_else(|e| raise(py, "ArgumentError", e.to_string()))
-}
 
 /// `ArgumentError` naming `name` unless its array is C-contiguous (row-major: a Fortran-ordered
 /// array is contiguous too, but its rows are not runs of memory).

@@ -6,85 +6,25 @@
 //!   vector); strings become Python `str` lists.
 //! - Every call runs inside `guard`: a Rust panic becomes `cooptraj.CooptrajError`, never a
 //!   `PanicException`.
-//! - Errors map onto `cooptraj.errors` (defined in Python so that they can also subclass
-//!   `ValueError`, `FileNotFoundError` and `OSError`).
+//! - Errors map onto `cooptraj.errors` (`errors`; the classes are defined in Python so that they
+//!   can also subclass `ValueError`, `FileNotFoundError` and `OSError`).
 
 mod engine;
+mod errors;
 mod kernels;
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use graph_build::batch::build_batch;
 use graph_build::coop::sample::{CoopConfig, Mode};
 use graph_build::graph::arrays::{Array, Data};
-use graph_build::{Batch, Error, SceneGraph};
+use graph_build::{Batch, SceneGraph};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
-/// Runs `f`, turning a panic into `CooptrajError`.
-pub(crate) fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(r) => r,
-        Err(panic) => {
-            let msg = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".into());
-            Python::attach(|py| {
-                raise(
-                    py,
-                    "CooptrajError",
-                    format!("internal error (please report it): {msg}"),
-                )
-            })
-        }
-    }
-}
-
-/// An exception of `cooptraj.errors` by class name.
-pub(crate) fn raise<T>(py: Python<'_>, class: &str, msg: String) -> PyResult<T> {
-    let class = py.import("cooptraj.errors")?.getattr(class)?;
-    Err(PyErr::from_value(class.call1((msg,))?))
-}
-
-/// The exception class for a graph-build error.
-pub(crate) fn class_of(e: &Error) -> &'static str {
-    match e {
-        Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            "DataFileNotFoundError"
-        }
-        Error::NoScenes { .. } => "DataFileNotFoundError",
-        Error::Io { .. } => "DataIOError",
-        Error::EmptyFile { .. }
-        | Error::CsvShape { .. }
-        | Error::CsvField { .. }
-        | Error::NonFinite { .. }
-        | Error::DuplicateRow { .. }
-        | Error::MixedCity { .. }
-        | Error::StepCount { .. }
-        | Error::Agent { .. }
-        | Error::AgentNotObservedNow { .. }
-        | Error::CoordinateRange { .. }
-        | Error::InvalidScene { .. } => "SceneError",
-        Error::MapXml { .. }
-        | Error::DanglingNodeRef { .. }
-        | Error::ShortLane { .. }
-        | Error::UnknownCity { .. }
-        | Error::AmbiguousCity { .. }
-        | Error::CityMismatch { .. } => "MapError",
-        Error::InvalidArgument { .. } => "ArgumentError",
-        Error::InvalidGraph { .. } => "GraphError",
-        _ => "CooptrajError",
-    }
-}
-
-pub(crate) fn to_py<T>(py: Python<'_>, r: graph_build::Result<T>) -> PyResult<T> {
-    r.or_else(|e| raise(py, class_of(&e), e.to_string()))
-}
+use errors::{guard, raise, to_py};
 
 /// Named arrays as a dict of NumPy arrays (moved, not copied); strings as `str` / `list[str]`.
 fn arrays_to_dict(py: Python<'_>, arrays: Vec<Array>) -> PyResult<Py<PyDict>> {
