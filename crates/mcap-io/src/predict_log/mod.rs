@@ -246,7 +246,7 @@ impl Pass<'_> {
                 }
                 match self.history.push(time, objects) {
                     None => self.pending = Some(position.clone()),
-                    Some(start) => self.report.not_predicted.count(start),
+                    Some(start) => start.count_in(&mut self.report.not_predicted),
                 }
             }
             other => {

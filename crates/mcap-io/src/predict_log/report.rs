@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use graph_build::SceneGraph;
 
-use super::window::WindowStart;
 use crate::messages::Time;
 #[cfg(doc)]
 use crate::schemas::PREDICTIONS_TOPIC;
@@ -34,14 +33,6 @@ impl NotPredicted {
     /// Steps not predicted for lack of 2 s of history.
     pub fn history(&self) -> usize {
         self.log_start + self.after_gap + self.after_time_back
-    }
-
-    pub(super) fn count(&mut self, start: WindowStart) {
-        match start {
-            WindowStart::LogStart => self.log_start += 1,
-            WindowStart::Gap => self.after_gap += 1,
-            WindowStart::TimeBack => self.after_time_back += 1,
-        }
     }
 }
 

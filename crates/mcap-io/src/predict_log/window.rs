@@ -9,7 +9,7 @@ use graph_build::coop::messages::{CoopMessage, CoopMessages, STEP_S};
 use graph_build::scene::{ObjectType, HISTORY_STEPS};
 use graph_build::{LaneMap, Scene, TrackId};
 
-use super::report::CoopLeftOut;
+use super::report::{CoopLeftOut, NotPredicted};
 use crate::error::LogPosition;
 
 /// The longest gap between two steps of one window, nanoseconds.
@@ -22,6 +22,17 @@ pub(super) enum WindowStart {
     LogStart,
     Gap,
     TimeBack,
+}
+
+impl WindowStart {
+    /// Counts a step not predicted because its window, started by `self`, is short of 2 s.
+    pub(super) fn count_in(self, not_predicted: &mut NotPredicted) {
+        match self {
+            WindowStart::LogStart => not_predicted.log_start += 1,
+            WindowStart::Gap => not_predicted.after_gap += 1,
+            WindowStart::TimeBack => not_predicted.after_time_back += 1,
+        }
+    }
 }
 
 /// One step of tracked objects.
