@@ -14,7 +14,8 @@ from pathlib import Path
 
 import cooptraj
 import pytest
-from cooptraj import _native, data
+from cooptraj import _native
+from cooptraj.data import synth_cache
 
 
 def root_of(ds: cooptraj.SyntheticDataset) -> Path:
@@ -119,7 +120,7 @@ def test_cache_folder_is_keyed_by_every_setting(
     roots = {root_of(base)}
     roots.add(root_of(cooptraj.SyntheticDataset(scenes=3, generator_seed=1)))
     roots.add(root_of(cooptraj.SyntheticDataset(scenes=2, generator_seed=2)))
-    monkeypatch.setattr(data, "SYNTH_FORMAT_VERSION", data.SYNTH_FORMAT_VERSION + 1)
+    monkeypatch.setattr(synth_cache, "SYNTH_FORMAT_VERSION", synth_cache.SYNTH_FORMAT_VERSION + 1)
     newer = cooptraj.SyntheticDataset(scenes=2, generator_seed=1)
     roots.add(root_of(newer))
     assert len(calls) == 4, "another scene count, seed or generator format generates anew"

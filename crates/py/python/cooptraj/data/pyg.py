@@ -6,7 +6,7 @@ from typing import Any, List, Mapping, Tuple
 
 from torch_geometric.data import HeteroData
 
-from .data import to_torch
+from .tensors import to_torch
 
 __all__ = ["CoopHeteroData", "NODE_TYPES", "EDGE_TYPES", "to_hetero_data"]
 

@@ -1,4 +1,4 @@
-"""Map-style datasets over the Rust graph builder, and batch conversion to torch / PyG.
+"""Map-style datasets over the Rust graph builder, their batch loader and the collate functions.
 
 Everything heavy runs in Rust (``cooptraj._native``); this module only keeps the constructor
 arguments (so datasets pickle into DataLoader workers) and converts arrays.
@@ -6,35 +6,15 @@ arguments (so datasets pickle into DataLoader workers) and converts arrays.
 
 from __future__ import annotations
 
-import json
 import os
-import re
-import shutil
-import socket
-import stat
-import tempfile
 from pathlib import Path
-from typing import (
-    TYPE_CHECKING,
-    Any,
-    Dict,
-    Iterable,
-    Iterator,
-    List,
-    Mapping,
-    Optional,
-    Sequence,
-    Union,
-)
+from typing import Any, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _native
-from .errors import DataIOError
-
-if TYPE_CHECKING:  # pragma: no cover
-    import torch
-    from torch_geometric.data import HeteroData
+from .. import _native
+from .synth_cache import _generate_cached
+from .tensors import to_torch
 
 __all__ = [
     "ArgoverseDataset",
@@ -42,9 +22,6 @@ __all__ = [
     "SyntheticDataset",
     "collate",
     "collate_torch",
-    "synth_cache_folder",
-    "to_torch",
-    "to_hetero_data",
 ]
 
 Sample = Dict[str, Any]
@@ -276,138 +253,6 @@ class BatchLoader:
                     worker.join(0.01)
 
 
-# The generator's output format: bump it whenever `cooptraj synth` writes other files for the same
-# (scenes, seed), so that cache folders of the old generator are not reused. The package version
-# is part of the cache key as well, so a new release never reads an older release's folder.
-SYNTH_FORMAT_VERSION = 1
-_SYNTH_MARKER = "cooptraj-synth.json"  # written last, inside the temporary folder
-_SYNTH_PREFIX = "cooptraj-synth-"
-_TMP_INFIX = ".tmp-"
-
-
-def _synth_key(scenes: int, generator_seed: int) -> Dict[str, Any]:
-    return {
-        "format": SYNTH_FORMAT_VERSION,
-        "cooptraj": _native.__version__,
-        "scenes": scenes,
-        "seed": generator_seed,
-    }
-
-
-def _default_cache() -> Path:
-    """``$COOPTRAJ_CACHE``, else a folder of this user's own in the temp folder (created with
-    mode 0700; refused when it is a link or belongs to someone else)."""
-    if os.environ.get("COOPTRAJ_CACHE"):
-        return Path(os.environ["COOPTRAJ_CACHE"])
-    getuid = getattr(os, "getuid", None)
-    if getuid is None:  # not POSIX: the temp folder is per user already
-        import getpass
-
-        return Path(tempfile.gettempdir()) / f"cooptraj-cache-{getpass.getuser()}"
-    uid = getuid()
-    folder = Path(tempfile.gettempdir()) / f"cooptraj-cache-{uid}"
-    try:
-        folder.mkdir(mode=0o700, exist_ok=True)
-    except OSError as e:
-        raise DataIOError(f"{folder}: cannot create the synthetic data cache: {e}") from e
-    st = os.lstat(folder)
-    if not stat.S_ISDIR(st.st_mode) or st.st_uid != uid:
-        raise DataIOError(
-            f"{folder}: the synthetic data cache is not a folder owned by this user (uid {uid}); "
-            "remove it or set COOPTRAJ_CACHE"
-        )
-    return folder
-
-
-def synth_cache_folder(scenes: int, generator_seed: int, cache: Optional[PathLike] = None) -> Path:
-    """The folder :class:`SyntheticDataset` generates ``scenes`` scenes of ``generator_seed``
-    into: ``cooptraj-synth-v<format>-<cooptraj version>-scenes<N>-seed<S>`` under ``cache``
-    (default ``$COOPTRAJ_CACHE``, else a per-user folder in the temp folder)."""
-    k = _synth_key(int(scenes), int(generator_seed))
-    root = Path(cache) if cache is not None else _default_cache()
-    return root / (
-        f"{_SYNTH_PREFIX}v{k['format']}-{k['cooptraj']}-scenes{k['scenes']}-seed{k['seed']}"
-    )
-
-
-def _is_complete(folder: Path, key: Mapping[str, Any]) -> bool:
-    try:
-        return json.loads((folder / _SYNTH_MARKER).read_text()) == key
-    except (OSError, ValueError):
-        return False
-
-
-def _host() -> str:
-    return re.sub(r"[^A-Za-z0-9.]", "_", socket.gethostname()) or "host"
-
-
-def _remove_dead_temps(cache: Path) -> None:
-    """Removes the temporary folders that generators on this host left behind when they died
-    (killed before they could clean up). A live generator's folder is left alone."""
-    if os.name != "posix":  # os.kill(pid, 0) would not be a probe there
-        return
-    pattern = re.compile(
-        rf"^\.{re.escape(_SYNTH_PREFIX)}.*{re.escape(_TMP_INFIX)}"
-        rf"{re.escape(_host())}-(\d+)-[^-]+$"
-    )
-    try:
-        entries = list(os.scandir(cache))
-    except OSError:
-        return
-    for entry in entries:
-        m = pattern.match(entry.name)
-        if not m:
-            continue
-        try:
-            os.kill(int(m.group(1)), 0)
-        except ProcessLookupError:
-            shutil.rmtree(entry.path, ignore_errors=True)
-        except OSError:  # alive, someone else's
-            pass
-
-
-def _generate_cached(scenes: int, generator_seed: int) -> Path:
-    """Generates into a temporary folder next to the target and renames it into place when
-    complete, so that no reader ever sees a partial data set. When another process wins the
-    race, its folder is used and this one's is discarded."""
-    final = synth_cache_folder(scenes, generator_seed)
-    key = _synth_key(scenes, generator_seed)
-    if _is_complete(final, key):
-        return final
-    cache = final.parent
-    try:
-        cache.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise DataIOError(f"{cache}: cannot create the synthetic data cache: {e}") from e
-    _remove_dead_temps(cache)
-    if _is_complete(final, key):  # another process finished meanwhile
-        return final
-    if final.exists():  # not made by this code (only a complete folder is renamed into place)
-        raise DataIOError(
-            f"{final}: exists but is not a complete synthetic data set ({_SYNTH_MARKER} "
-            "missing or different); remove it"
-        )
-    tmp = Path(
-        tempfile.mkdtemp(prefix=f".{final.name}{_TMP_INFIX}{_host()}-{os.getpid()}-", dir=cache)
-    )
-    try:
-        written = _native.synth(os.fspath(tmp), scenes, generator_seed)
-        if written != scenes:
-            raise DataIOError(f"{tmp}: the generator wrote {written} of {scenes} scenes")
-        (tmp / _SYNTH_MARKER).write_text(json.dumps(key))
-        # mkdtemp made it 0700: give it the mode of the folders the generator made (umask's)
-        os.chmod(tmp, stat.S_IMODE(os.stat(tmp / "forecasting").st_mode))
-        try:
-            os.rename(tmp, final)
-        except OSError:
-            if not _is_complete(final, key):
-                raise
-            # lost the race: the winner's folder is complete, ours goes
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return final
-
-
 class SyntheticDataset(ArgoverseDataset):
     """The synthetic twin: scenes from the generator (``cooptraj synth``).
 
@@ -455,29 +300,3 @@ def collate_torch(samples: Sequence[Mapping[str, Any]]) -> Dict[str, Any]:
     Tensors travel from the workers through shared memory, where NumPy arrays would be pickled
     through a pipe (about 2x slower at batch 64; see BENCHMARKS.md)."""
     return to_torch(collate(samples))
-
-
-def to_torch(
-    arrays: Mapping[str, Any], device: Optional[Union[str, "torch.device"]] = None
-) -> Dict[str, Any]:
-    """The numeric arrays of a sample or batch as torch tensors (sharing memory on CPU); string
-    arrays stay as they are."""
-    import torch
-
-    out: Dict[str, Any] = {}
-    for key, value in arrays.items():
-        if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
-            t = torch.from_numpy(value)
-            out[key] = t if device is None else t.to(device)
-        else:
-            out[key] = value
-    return out
-
-
-def to_hetero_data(arrays: Mapping[str, Any]) -> "HeteroData":
-    """A sample or batch as a torch_geometric ``HeteroData``.
-
-    See :func:`cooptraj.pyg.to_hetero_data`."""
-    from .pyg import to_hetero_data as convert
-
-    return convert(arrays)
