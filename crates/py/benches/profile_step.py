@@ -12,8 +12,8 @@ from typing import List
 
 import cooptraj
 import torch
-from cooptraj.loss import trajectory_loss
 from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.train.loss import trajectory_loss
 from torch.profiler import ProfilerActivity, profile
 
 

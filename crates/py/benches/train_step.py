@@ -36,9 +36,9 @@ from typing import Callable, Dict, Iterator, List, Optional, Tuple
 
 import cooptraj
 import torch
-from cooptraj.loss import trajectory_loss
 from cooptraj.nn import CoopTrajNet, config_from_preset
 from cooptraj.nn.layers import set_impl
+from cooptraj.train.loss import trajectory_loss
 
 REPO = Path(__file__).resolve().parents[3]
 FIXTURES = REPO / "tests" / "fixtures" / "argoverse1"

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 import torch
 from conftest import MAPS, REPO, SCENES
-from cooptraj.checkpoint import load_model, save_checkpoint
 from cooptraj.evaluate import main
 from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.train.checkpoint import load_model, save_checkpoint
 
 COLUMNS = [
     "config",

@@ -16,7 +16,6 @@ import cooptraj
 import pytest
 import torch
 from conftest import MAPS, SCENES
-from cooptraj.checkpoint import save_checkpoint
 from cooptraj.export import (
     EXPORT_FORMAT,
     ExportError,
@@ -26,6 +25,7 @@ from cooptraj.export import (
 )
 from cooptraj.nn import CoopTrajNet, config_from_preset, count_parameters
 from cooptraj.nn.probe import randomise_parameters
+from cooptraj.train.checkpoint import save_checkpoint
 from safetensors.torch import load_file, save_file
 
 TRAIN_CONFIG = {"lr": 1e-3, "batch_size": 4, "schedule": "onecycle", "theta_gt": None}

@@ -14,9 +14,9 @@ import torch
 from conftest import MAPS, SCENES
 from cooptraj import _native
 from cooptraj.errors import ArgumentError
-from cooptraj.loss import trajectory_loss
 from cooptraj.nn import CoopTrajNet, config_from_preset, layers
 from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_impl
+from cooptraj.train.loss import trajectory_loss
 from torch import Tensor
 
 LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]

@@ -11,7 +11,6 @@ import cooptraj
 import pytest
 import torch
 from conftest import MAPS, REPO, SCENES
-from cooptraj.loss import best_mode, loss_counts, trajectory_loss
 from cooptraj.metrics import aoi_errors, summarise
 from cooptraj.nn import (
     ARCHITECTURE_RANGES,
@@ -21,6 +20,7 @@ from cooptraj.nn import (
     config_from_preset,
     count_parameters,
 )
+from cooptraj.train.loss import best_mode, loss_counts, trajectory_loss
 
 
 def test_parameter_counts_follow_section_4() -> None:

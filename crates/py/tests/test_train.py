@@ -19,10 +19,10 @@ import cooptraj
 import pytest
 import torch
 from conftest import MAPS, SCENES
-from cooptraj.checkpoint import CheckpointError, load_checkpoint
 from cooptraj.nn import ModelConfig, config_from_preset
 from cooptraj.train import TrainSetupError, main, run
-from cooptraj.train_data import epoch_batches, split_scenes
+from cooptraj.train.checkpoint import CheckpointError, load_checkpoint
+from cooptraj.train.data import epoch_batches, split_scenes
 
 # The folder the imported package comes from (site-packages when installed with pip, as the
 # test command does; the source tree only where the extension module was built in place).

@@ -41,11 +41,11 @@ if __name__ == "__main__":
 import torch  # noqa: E402
 from torch import Tensor, nn  # noqa: E402
 
-from .checkpoint import CheckpointError  # noqa: E402
-from .checkpoint import load_model as load_checkpoint_model  # noqa: E402
 from .nn.config import ModelConfig  # noqa: E402
 from .nn.model import NOW_STEP, CoopTrajNet  # noqa: E402
 from .provenance import portable_config  # noqa: E402
+from .train.checkpoint import CheckpointError  # noqa: E402
+from .train.checkpoint import load_model as load_checkpoint_model  # noqa: E402
 
 __all__ = [
     "EXPORT_FORMAT",
@@ -372,7 +372,7 @@ def export_model(
 
 
 def export_checkpoint(checkpoint: PathLike, out_dir: PathLike) -> ExportResult:
-    """Exports the model of a training checkpoint (:mod:`cooptraj.checkpoint`) to ``out_dir``.
+    """Exports the model of a training checkpoint (:mod:`cooptraj.train.checkpoint`) to ``out_dir``.
     The weights are first loaded into the network their configuration builds, so a checkpoint
     whose weights do not fit is refused before anything is written."""
     path = Path(checkpoint)

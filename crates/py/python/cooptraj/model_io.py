@@ -1,5 +1,5 @@
 """Loading a trained network from either form it is kept in: a training checkpoint file
-(:mod:`cooptraj.checkpoint`) or an export folder (``model.safetensors`` + ``model.json``,
+(:mod:`cooptraj.train.checkpoint`) or an export folder (``model.safetensors`` + ``model.json``,
 :mod:`cooptraj.export`)."""
 
 from __future__ import annotations
@@ -20,6 +20,6 @@ def load_model(path: Union[str, "os.PathLike[str]"], map_location: str = "cpu") 
         from .export import load_export
 
         return load_export(path, map_location=map_location)[0]
-    from .checkpoint import load_model as load_checkpoint_model
+    from .train.checkpoint import load_model as load_checkpoint_model
 
     return load_checkpoint_model(path, map_location=map_location)[0]

@@ -1,5 +1,6 @@
-"""The training loop: Adam with a OneCycle schedule on :func:`cooptraj.loss.trajectory_loss`,
-one rank or many (DDP), with validation, the log, checkpoints and bit-exact resumption.
+"""The training loop: Adam with a OneCycle schedule on the loss of SPEC 5
+(:func:`cooptraj.train.loss.trajectory_loss`), one rank or many (DDP), with validation, the log,
+checkpoints and bit-exact resumption.
 
 A checkpoint holds the model, optimiser and scheduler states, the position in the run (step,
 epoch, batches done in that epoch, samples seen) and the torch / NumPy / Python RNG states, so
@@ -19,15 +20,15 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 import torch
 
+from ..data import ArgoverseDataset
+from ..nn.config import ModelConfig
+from ..nn.model import CoopTrajNet
 from .checkpoint import save_checkpoint
-from .data import ArgoverseDataset
+from .data import SceneFolder, epoch_batches, iterate_batches
 from .ddp import Dist, init_distributed, shutdown_distributed, sum_over_ranks
+from .log import RunLog
 from .loss import loss_counts, trajectory_loss
-from .nn.config import ModelConfig
-from .nn.model import CoopTrajNet
-from .train_data import SceneFolder, epoch_batches, iterate_batches
-from .train_eval import Validator, validation_columns
-from .train_log import RunLog
+from .validation import Validator, validation_columns
 
 __all__ = ["CHECKPOINT_NAME", "RunSpec", "TrainResult", "train"]
 

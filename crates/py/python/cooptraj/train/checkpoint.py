@@ -10,8 +10,8 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
 import torch
 
-from .nn.config import ModelConfig
-from .nn.model import CoopTrajNet
+from ..nn.config import ModelConfig
+from ..nn.model import CoopTrajNet
 
 __all__ = [
     "CHECKPOINT_FORMAT",

@@ -10,7 +10,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from .nn.model import Prediction
+from ..nn.model import Prediction
 
 __all__ = ["LossTerms", "best_mode", "loss_counts", "predicted_actors", "trajectory_loss"]
 

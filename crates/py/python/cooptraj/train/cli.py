@@ -19,13 +19,13 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-from . import _native
+from .. import _native
+from ..errors import ArgumentError, CooptrajError
+from ..nn.config import PRESETS, ModelConfig, config_from_preset
 from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
+from .data import DataError, SceneFolder, fixed_subset, split_scenes
 from .ddp import environment
-from .errors import ArgumentError, CooptrajError
-from .nn.config import PRESETS, ModelConfig, config_from_preset
-from .train_data import DataError, SceneFolder, fixed_subset, split_scenes
-from .train_loop import CHECKPOINT_NAME, RunSpec, TrainResult, train
+from .loop import CHECKPOINT_NAME, RunSpec, TrainResult, train
 
 __all__ = ["DEFAULTS", "TrainSetupError", "main", "parse_args", "prepare", "run"]
 
@@ -211,7 +211,7 @@ def _threads(requested: Optional[int], local_world: int) -> int:
 def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     """Parses and checks every argument, opens the data and the checkpoint: everything that can
     fail before training. Raises :class:`TrainSetupError` (or a :mod:`cooptraj.errors` /
-    :class:`~cooptraj.checkpoint.CheckpointError` naming the file)."""
+    :class:`~cooptraj.train.checkpoint.CheckpointError` naming the file)."""
     given = parse_args(argv)
     if given["config"] is not None and given["preset"] is not None:
         raise TrainSetupError("give --preset or --config, not both")
@@ -315,7 +315,3 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             file=sys.stderr,
         )
     return 130 if result.interrupted else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -12,7 +12,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .train_eval import GAPS, VAL_CONFIGS
+from .validation import GAPS, VAL_CONFIGS
 
 __all__ = ["LOG_COLUMNS", "RunLog"]
 

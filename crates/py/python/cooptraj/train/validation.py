@@ -14,11 +14,11 @@ from typing import Dict, List, Optional, Sequence
 
 import torch
 
-from .data import ArgoverseDataset
+from ..data import ArgoverseDataset
+from ..metrics import aoi_errors
+from ..nn.model import CoopTrajNet
+from .data import SceneFolder, eval_batches, to_device
 from .ddp import Dist, sum_over_ranks
-from .metrics import aoi_errors
-from .nn.model import CoopTrajNet
-from .train_data import SceneFolder, eval_batches, to_device
 
 __all__ = ["VAL_CONFIGS", "Validator", "validation_columns"]
 

@@ -15,7 +15,7 @@ from typing import Any, Dict, Iterator, List, Optional, Sequence
 
 import numpy as np
 
-from .data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torch, to_torch
+from ..data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torch, to_torch
 
 __all__ = [
     "DataError",
