@@ -11,7 +11,7 @@ import cooptraj
 import pytest
 import torch
 from conftest import MAPS, REPO, SCENES
-from cooptraj.metrics import aoi_errors, summarise
+from cooptraj.evaluate.metrics import aoi_errors, summarise
 from cooptraj.nn import (
     ARCHITECTURE_RANGES,
     CoopTrajNet,

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-from .data import ArgoverseDataset, SyntheticDataset
+from ..data import ArgoverseDataset, SyntheticDataset
 
 __all__ = [
     "BETA_SWEEP",

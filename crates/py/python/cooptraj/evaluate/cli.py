@@ -4,10 +4,11 @@ sweeps of Figs. 3 and 4 and scene plots in the style of Fig. 5, for a trained mo
 Every configuration reads the scenes in eval mode with the same ``--seed`` at epoch 0, so its
 cooperative draws depend on (seed, 0, scene) only and the same inputs give identical CSVs. The
 metrics count each scene's AOI if all 30 of its future steps are observed
-(:func:`cooptraj.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a fraction),
-``table.md``, ``per_scene.csv`` (each counted scene's AOI errors under every table
-configuration, for analyses of subsets of scenes), ``eval.json``, ``sweep_theta.{csv,png}``,
-``sweep_beta.{csv,png}`` and ``scene_<name>.png``, each written atomically.
+(:func:`cooptraj.evaluate.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a
+fraction), ``table.md``, ``per_scene.csv`` (each counted scene's AOI errors under every table
+configuration, for analyses of subsets of scenes; :mod:`cooptraj.evaluate.tables`),
+``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and ``scene_<name>.png``,
+each written atomically.
 """
 
 from __future__ import annotations
@@ -19,26 +20,24 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
-from . import _native
-from .atomic_io import write_text_atomic
-from .errors import ArgumentError
-from .eval_configs import (
+from .. import _native
+from ..atomic_io import write_text_atomic
+from ..errors import ArgumentError
+from ..provenance import portable_path
+from .configs import (
     BASELINE_CONFIG,
-    METRIC_COLUMNS,
     TABLE_CONFIGS,
     DataSource,
     EvalConfig,
     config_by_name,
 )
-from .provenance import portable_path
+from .tables import format_table, per_scene_csv, table_csv, table_markdown
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .eval_run import ConfigResult
-    from .nn.model import CoopTrajNet
+    from ..nn.model import CoopTrajNet
+    from .runs import ConfigResult
 
-__all__ = ["main", "format_table", "per_scene_csv", "table_csv", "table_markdown"]
-
-TableRow = Tuple[EvalConfig, Dict[str, float]]
+__all__ = ["main", "parse_args", "run"]
 
 
 def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
@@ -109,101 +108,13 @@ def _check_model_path(path: Path) -> None:
 def _load(path: Path) -> "CoopTrajNet":
     """The model at ``path`` (torch is imported here); any failure names the path."""
     _check_model_path(path)
-    from .model_io import load_model
+    from ..model_io import load_model
 
     try:
         return load_model(path)
     except Exception as e:  # noqa: BLE001 - any failure to read the model names the path
         msg = str(e)
         raise ValueError(msg if os.fspath(path) in msg else f"{path}: {msg}") from None
-
-
-def _fmt_mr(v: float) -> str:
-    return f"{100 * v:.1f} %"
-
-
-def _params(c: EvalConfig) -> List[str]:
-    if c.baseline:
-        return ["N/A", "N/A", "N/A"]
-    return [
-        f"{100 * c.theta_gt:.0f} %",
-        f"{100 * c.theta_type:.0f} %",
-        "yes" if c.theta_aoi else "no",
-    ]
-
-
-def _display_rows(rows: Sequence[TableRow]) -> List[List[str]]:
-    out = []
-    for c, m in rows:
-        cells = [c.name, *_params(c)]
-        for col in METRIC_COLUMNS:
-            cells.append(_fmt_mr(m[col]) if col.startswith("MR") else f"{m[col]:.3f}")
-        out.append(cells)
-    return out
-
-
-_HEADER = ["config", "θ_gt", "θ_type", "θ_AOI", *METRIC_COLUMNS]
-
-
-def format_table(rows: Sequence[TableRow]) -> str:
-    """Table I as aligned text."""
-    body = _display_rows(rows)
-    widths = [max(len(r[i]) for r in [_HEADER, *body]) for i in range(len(_HEADER))]
-    lines = []
-    for r in [_HEADER, *body]:
-        lines.append(
-            "  ".join(
-                cell.ljust(w) if i == 0 else cell.rjust(w)
-                for i, (cell, w) in enumerate(zip(r, widths))
-            )
-        )
-    lines.insert(1, "-" * len(lines[0]))
-    return "\n".join(lines)
-
-
-def table_csv(rows: Sequence[TableRow]) -> str:
-    """``config`` + :data:`METRIC_COLUMNS` (MR as a fraction), six decimals."""
-    lines = [",".join(["config", *METRIC_COLUMNS])]
-    for c, m in rows:
-        lines.append(",".join([c.name, *(f"{m[col]:.6f}" for col in METRIC_COLUMNS)]))
-    return "\n".join(lines) + "\n"
-
-
-def table_markdown(rows: Sequence[TableRow], scenes: int, counted: int) -> str:
-    """Table I as Markdown, with the scene count."""
-    head = "| " + " | ".join(_HEADER) + " |"
-    rule = "|" + "|".join(["---"] + [":-:"] * 3 + ["--:"] * len(METRIC_COLUMNS)) + "|"
-    body = ["| " + " | ".join(r) + " |" for r in _display_rows(rows)]
-    note = (
-        f"{counted} of {scenes} scenes evaluated (AOIs with all 30 future steps observed); "
-        "@K: the K most probable modes; beta 1; MR: minFDE > 2 m."
-    )
-    return "\n".join([head, rule, *body, "", note]) + "\n"
-
-
-#: The per-scene columns of ``per_scene.csv``, each as ``<config> <column>``.
-PER_SCENE_COLUMNS = ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
-
-
-def per_scene_csv(results: Sequence[Tuple[EvalConfig, "ConfigResult"]]) -> str:
-    """One row per counted scene (in evaluation order): ``scene``, then for each configuration
-    ``<config> minFDE@6``, ``minADE@6``, ``minFDE@1``, ``minADE@1`` in metres, six decimals.
-    Every configuration counts the same scenes (the AOI's observed future does not depend on the
-    cooperative draws); a mismatch raises ``ValueError``."""
-    names = results[0][1].scene_names
-    for c, r in results:
-        if r.scene_names != names:
-            raise ValueError(
-                f"configuration {c.name} counted other scenes than {results[0][0].name}"
-            )
-    head = ["scene"] + [f"{c.name} {col}" for c, _ in results for col in PER_SCENE_COLUMNS]
-    cols = []
-    for _, r in results:
-        cols += [r.k6.fde, r.k6.ade, r.k1.fde, r.k1.ade]
-    lines = [",".join(head)]
-    for i, name in enumerate(names):
-        lines.append(",".join([name, *(f"{float(v[i]):.6f}" for v in cols)]))
-    return "\n".join(lines) + "\n"
 
 
 def _eval_json(
@@ -267,7 +178,7 @@ def _run_loaded(
     """Evaluates the loaded ``models``: the table, the sweeps, the scene plots."""
     from tqdm import tqdm
 
-    from .eval_run import batches_of, evaluate_config
+    from .runs import batches_of, evaluate_config
     from .scene_plot import aoi_best_prediction, plot_scene
     from .sweeps import (
         run_beta_sweep,
@@ -355,7 +266,3 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         msg = " ".join(str(e).split())
         print(f"error: {msg}", file=sys.stderr)
         return 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

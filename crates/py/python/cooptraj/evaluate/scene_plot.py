@@ -11,9 +11,9 @@ from typing import Any, Mapping
 import numpy as np
 import torch
 
-from .atomic_io import save_figure_atomic
-from .data import to_torch
-from .nn.model import CoopTrajNet
+from ..atomic_io import save_figure_atomic
+from ..data import to_torch
+from ..nn.model import CoopTrajNet
 
 __all__ = ["AoiPrediction", "aoi_best_prediction", "aoi_history", "plot_scene"]
 

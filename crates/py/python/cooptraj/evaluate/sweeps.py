@@ -6,9 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from .atomic_io import save_figure_atomic, write_text_atomic
-from .eval_configs import EvalConfig, beta_sweep_configs, theta_sweep_configs
-from .eval_run import ConfigResult
+from ..atomic_io import save_figure_atomic, write_text_atomic
+from .configs import EvalConfig, beta_sweep_configs, theta_sweep_configs
+from .runs import ConfigResult
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
