@@ -34,7 +34,7 @@ def load_model(path: "Union[str, os.PathLike[str]]", map_location: str = "cpu") 
     """The trained network at ``path`` (an export folder or a checkpoint file), in eval mode.
 
     Imports torch on first use only, so ``import cooptraj`` stays light.
-    See :func:`cooptraj.model_io.load_model`."""
-    from .model_io import load_model as load
+    See :func:`cooptraj.export.stored_model.load_model`."""
+    from .export.stored_model import load_model as load
 
     return load(path, map_location=map_location)

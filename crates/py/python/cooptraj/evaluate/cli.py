@@ -108,7 +108,7 @@ def _check_model_path(path: Path) -> None:
 def _load(path: Path) -> "CoopTrajNet":
     """The model at ``path`` (torch is imported here); any failure names the path."""
     _check_model_path(path)
-    from ..model_io import load_model
+    from ..export.stored_model import load_model
 
     try:
         return load_model(path)
