@@ -1,17 +1,30 @@
-"""Shared fixtures: the bundled real scenes (tests/fixtures) and the CLI binary."""
+"""Shared fixtures and helpers of every test folder (the folders mirror the package: data/, nn/,
+train/, evaluate/, export/; the top level holds the tests of the top-level modules and of the
+repository): the bundled real scenes (tests/fixtures), the folder the imported package comes
+from, the CLI binary, and a one-actor prediction for hand-computed loss and metric values."""
 
 from __future__ import annotations
 
 import os
 import subprocess
 from pathlib import Path
+from typing import TYPE_CHECKING, Dict, Tuple
 
+import cooptraj
 import pytest
+
+if TYPE_CHECKING:  # pragma: no cover
+    import torch
+    from cooptraj.nn import Prediction
 
 REPO = Path(__file__).resolve().parents[3]
 FIXTURES = REPO / "tests" / "fixtures"
 SCENES = FIXTURES / "argoverse1" / "forecasting"
 MAPS = FIXTURES / "argoverse1" / "map_files"
+# The folder the imported package comes from (site-packages when installed with pip, as the
+# test command does; the source tree only where the extension module was built in place): the
+# PYTHONPATH of the tests' subprocesses.
+PY_SRC = Path(cooptraj.__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +34,22 @@ def cli() -> Path:
         return Path(os.environ["COOPTRAJ_CLI"])
     subprocess.run(["cargo", "build", "--locked", "-q", "--bin", "cooptraj"], cwd=REPO, check=True)
     return REPO / "target" / "debug" / "cooptraj"
+
+
+def one_actor(
+    traj: "torch.Tensor", logits: "torch.Tensor", gt: "torch.Tensor", valid: "torch.Tensor"
+) -> "Tuple[Prediction, Dict[str, torch.Tensor]]":
+    """A prediction of ``traj`` [A, M, H, 2] with ``logits`` [A, M] and the batch entries the loss
+    and the metrics read: ground truth ``gt`` [A, H, 2] observed at ``valid`` [A, H], every actor
+    an AOI of kind 0 (predicted)."""
+    import torch
+    from cooptraj.nn import Prediction
+
+    pred = Prediction(traj=traj, logits=logits, probs=torch.softmax(logits, dim=1))
+    batch = {
+        "gt_future": gt,
+        "gt_valid": valid,
+        "actor_kind": torch.zeros(traj.shape[0], dtype=torch.uint8),
+        "actor_is_aoi": torch.ones(traj.shape[0], dtype=torch.bool),
+    }
+    return pred, batch

@@ -6,8 +6,9 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+from conftest import REPO
 
-TOOL = Path(__file__).resolve().parents[3] / "tools" / "coop_signal.py"
+TOOL = REPO / "tools" / "coop_signal.py"
 spec = importlib.util.spec_from_file_location("coop_signal", TOOL)
 assert spec is not None and spec.loader is not None
 coop_signal = importlib.util.module_from_spec(spec)

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Dict, List, Set
 
 import cooptraj
+from conftest import PY_SRC
 
 PACKAGE = Path(cooptraj.__file__).resolve().parent
 MAX_LINES = 450
@@ -116,7 +117,7 @@ def test_no_module_over_the_line_limit() -> None:
 
 def test_import_cooptraj_does_not_import_torch() -> None:
     code = "import cooptraj, sys; print(sorted({'torch', 'torch_geometric'} & set(sys.modules)))"
-    env = {**os.environ, "PYTHONPATH": str(PACKAGE.parent)}
+    env = {**os.environ, "PYTHONPATH": str(PY_SRC)}
     run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]", run.stdout

@@ -15,18 +15,14 @@ import time
 from pathlib import Path
 from typing import Dict, List
 
-import cooptraj
 import pytest
 import torch
-from conftest import MAPS, SCENES
+from conftest import MAPS, PY_SRC, SCENES
 from cooptraj.nn import ModelConfig, config_from_preset
 from cooptraj.train import TrainSetupError, main, run
 from cooptraj.train.checkpoint import CheckpointError, load_checkpoint
 from cooptraj.train.data import epoch_batches, split_scenes
 
-# The folder the imported package comes from (site-packages when installed with pip, as the
-# test command does; the source tree only where the extension module was built in place).
-PY_SRC = Path(cooptraj.__file__).resolve().parents[1]
 FIXTURE_DATA = ["--data", str(SCENES), "--maps", str(MAPS)]
 
 

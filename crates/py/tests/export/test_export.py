@@ -15,7 +15,7 @@ from typing import Dict, Tuple
 import cooptraj
 import pytest
 import torch
-from conftest import MAPS, SCENES
+from conftest import MAPS, PY_SRC, REPO, SCENES
 from cooptraj.export import (
     EXPORT_FORMAT,
     ExportError,
@@ -24,7 +24,8 @@ from cooptraj.export import (
     load_export,
 )
 from cooptraj.nn import CoopTrajNet, config_from_preset, count_parameters
-from cooptraj.nn.probe import randomise_parameters
+from cooptraj.nn.layers import set_impl
+from cooptraj.nn.probe import random_model
 from cooptraj.train.checkpoint import save_checkpoint
 from safetensors.torch import load_file, save_file
 
@@ -32,12 +33,11 @@ TRAIN_CONFIG = {"lr": 1e-3, "batch_size": 4, "schedule": "onecycle", "theta_gt":
 
 
 def _random_model(baseline: bool = False, seed: int = 0) -> CoopTrajNet:
-    """A tiny-preset network with every parameter random (GroupNorm affine ones included), in
-    the default (fast) form."""
-    torch.manual_seed(seed)
-    model = CoopTrajNet(config_from_preset("tiny", baseline=baseline))
-    randomise_parameters(model)
-    return model.eval()
+    """:func:`~cooptraj.nn.probe.random_model`'s tiny-preset network (every parameter random,
+    GroupNorm affine ones included), in the default (fast) form."""
+    model = random_model("tiny", seed, baseline)
+    set_impl(model, "fast")
+    return model
 
 
 def _checkpoint(tmp_path: Path, model: CoopTrajNet, name: str = "ckpt.pt") -> Path:
@@ -326,8 +326,7 @@ def test_non_float_state_is_refused(tmp_path: Path) -> None:
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    # the folder the cooptraj under test came from (the source tree, or site-packages in CI)
-    env = {**os.environ, "PYTHONPATH": str(Path(cooptraj.__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(PY_SRC)}
     return subprocess.run(
         [sys.executable, "-m", "cooptraj.export", *args],
         env=env,
@@ -359,7 +358,7 @@ def test_cli(tmp_path: Path, batch: Dict[str, torch.Tensor]) -> None:
     assert run.returncode == 1 and run.stderr.startswith("error: ") and "junk.pt" in run.stderr
 
 
-BUNDLED = Path(__file__).resolve().parents[3] / "models"
+BUNDLED = REPO / "models"
 
 
 @pytest.mark.parametrize(

@@ -6,7 +6,7 @@ lane nodes, and the same state dict keys."""
 from __future__ import annotations
 
 import copy
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import cooptraj
 import pytest
@@ -16,6 +16,7 @@ from cooptraj import _native
 from cooptraj.errors import ArgumentError
 from cooptraj.nn import CoopTrajNet, config_from_preset, layers
 from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_impl
+from cooptraj.nn.probe import without_lanes
 from cooptraj.train.loss import trajectory_loss
 from torch import Tensor
 
@@ -23,9 +24,14 @@ LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["lef
 
 
 @pytest.fixture(scope="module")
-def batch() -> Dict[str, Tensor]:
+def arrays() -> Dict[str, Any]:
     ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", seed=0)
-    return cooptraj.to_torch(ds.batch(range(5)))
+    return ds.batch(range(5))
+
+
+@pytest.fixture(scope="module")
+def batch(arrays: Dict[str, Any]) -> Dict[str, Tensor]:
+    return cooptraj.to_torch(arrays)
 
 
 def _lane_edges(batch: Dict[str, Tensor]) -> List[Tensor]:
@@ -170,23 +176,10 @@ def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> No
             _close(p.grad, q.grad, f"gradient of {k}")
 
 
-def test_model_with_zero_lane_nodes(batch: Dict[str, Tensor]) -> None:
+def test_model_with_zero_lane_nodes(arrays: Dict[str, Any]) -> None:
     torch.manual_seed(0)
     net = CoopTrajNet(config_from_preset("tiny"))
-    b = dict(batch)
-    for key in [k for k in b if k.startswith(("lane_pre", "lane_suc"))] + [
-        "lane_left",
-        "lane_right",
-        "edge_a2l",
-        "edge_l2a",
-        "edge_t2l",
-        "edge_l2p",
-    ]:
-        b[key] = b[key][:, :0]
-        if f"{key}_attr" in b:
-            b[f"{key}_attr"] = b[f"{key}_attr"][:0]
-    for key in ("lane_ctr", "lane_vec", "lane_turn", "lane_control", "lane_intersect"):
-        b[key] = b[key][:0]
+    b = cooptraj.to_torch(without_lanes(arrays))
     pred = net(b)
     trajectory_loss(pred, b).total.backward()
     assert torch.isfinite(pred.traj).all()
