@@ -3,7 +3,7 @@ parameter random (`cooptraj.nn.probe.random_model`: tiny and small, several seed
 too) and the bundled trained weights (models/small-synth-v2), on real and synthetic scenes,
 single graphs and mixed batches, a graph without lanes; every module's output is compared
 through the tiny fixtures in crates/infer/tests, the final outputs here. The Rust metrics
-(`cooptraj predict`'s `aoi_errors`) against `cooptraj.evaluate.metrics` on the same predictions.
+(`cooptraj predict`'s `aoi_errors`) against `cooptraj.nn.metrics` on the same predictions.
 Plus the engine's errors, which name the file, tensor or array."""
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ import pytest
 import torch
 from conftest import MAPS, REPO, SCENES
 from cooptraj.errors import DataFileNotFoundError, GraphError, WeightsError
-from cooptraj.evaluate.metrics import aoi_errors
 from cooptraj.export import export_model
 from cooptraj.nn import CoopTrajNet, Prediction
+from cooptraj.nn.metrics import aoi_errors
 from cooptraj.nn.probe import random_model, without_lanes
 
 
@@ -116,7 +116,7 @@ def test_rust_metrics_equal_python_metrics_on_the_same_predictions(
 ) -> None:
     """`cooptraj predict` (bundled weights, cooperative information simulated) writes each scene's
     prediction (.npz) and the Rust `infer::metrics::aoi_errors` of it (.json);
-    `cooptraj.evaluate.metrics` scores that same prediction against the same graph's ground
+    `cooptraj.nn.metrics` scores that same prediction against the same graph's ground
     truth."""
     # the AOI transmits its path: some of its K = 6 predictions hit (minFDE <= 2 m), some miss
     sampling: Dict[str, Any] = {"theta_gt": 1.0, "theta_type": 0.5, "theta_aoi": True}

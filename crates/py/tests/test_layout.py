@@ -1,5 +1,6 @@
-"""The package's layout: no import circle between its modules, no module over 450 lines, and
-``import cooptraj`` without torch.
+"""The layout: no import circle between the package's modules, nor between its stage packages
+(data, nn, train, export, evaluate), nor between the modules of a Rust crate
+(``tools/module_cycles.py``); no module over 450 lines; and ``import cooptraj`` without torch.
 
 The import graph has one node per module of the imported ``cooptraj`` source (a package is its
 ``__init__.py``; the compiled ``cooptraj._native`` is a node without imports) and one edge per
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Dict, List, Set
 
 import cooptraj
-from conftest import PY_SRC
+from conftest import PY_SRC, REPO
 
 PACKAGE = Path(cooptraj.__file__).resolve().parent
 MAX_LINES = 450
@@ -104,6 +105,60 @@ def test_the_graph_is_read() -> None:
 def test_no_import_circle() -> None:
     circle = find_circle(import_graph())
     assert not circle, " -> ".join(circle)
+
+
+def stage_graph(graph: Dict[str, Set[str]]) -> Dict[str, Set[str]]:
+    """``graph`` with each module merged into its stage: ``cooptraj.<stage>`` for a module of a
+    subpackage, else the module itself; the root ``cooptraj`` (the namespace) is left out."""
+
+    def stage(name: str) -> str:
+        parts = name.split(".")
+        return ".".join(parts[:2])
+
+    out: Dict[str, Set[str]] = {}
+    for name, targets in graph.items():
+        if name == "cooptraj":
+            continue
+        edges = out.setdefault(stage(name), set())
+        edges.update(stage(t) for t in targets if t != "cooptraj" and stage(t) != stage(name))
+    return out
+
+
+def test_no_circle_between_stage_packages() -> None:
+    stages = stage_graph(import_graph())
+    assert {"cooptraj.data", "cooptraj.nn", "cooptraj.train", "cooptraj.export"} <= set(stages)
+    assert "cooptraj.nn" in stages["cooptraj.train"]
+    # The merge finds a circle that runs through submodules (a.x -> b.y -> a.z).
+    merged = stage_graph({"cooptraj.a.x": {"cooptraj.b.y"}, "cooptraj.b.y": {"cooptraj.a.z"}})
+    assert find_circle(merged) == ["cooptraj.a", "cooptraj.b", "cooptraj.a"]
+    circle = find_circle(stages)
+    assert not circle, " -> ".join(circle)
+
+
+def test_no_import_circle_in_the_rust_crates(tmp_path: Path) -> None:
+    tool = REPO / "tools" / "module_cycles.py"
+    crates = sorted(str(p) for p in (REPO / "crates").glob("*/src")) + [str(REPO / "src")]
+    assert len(crates) >= 6
+    run = subprocess.run([sys.executable, str(tool), *crates], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    # The tool sees a circle: two sibling modules that name each other (one through `super::`,
+    # one through `crate::`), and not one through a comment or the unit tests.
+    src = tmp_path / "src"
+    (src / "graph").mkdir(parents=True)
+    (src / "lib.rs").write_text("pub mod graph;\npub mod map;\n")
+    (src / "map.rs").write_text("// crate::graph::lanes in a comment\npub struct LaneMap;\n")
+    (src / "graph" / "mod.rs").write_text("pub mod lanes;\npub mod left_right;\n")
+    (src / "graph" / "lanes.rs").write_text("use super::left_right::side_edges;\n")
+    (src / "graph" / "left_right.rs").write_text(
+        "use crate::map::LaneMap;\npub fn side_edges() {}\n"
+        "#[cfg(test)]\nmod tests { use crate::graph::lanes::x; }\n"
+    )
+    run = subprocess.run([sys.executable, str(tool), str(src)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout
+    (src / "graph" / "left_right.rs").write_text("use crate::graph::lanes::cropped_index;\n")
+    run = subprocess.run([sys.executable, str(tool), str(src)], capture_output=True, text=True)
+    assert run.returncode == 1
+    assert run.stdout.strip() == f"{src}: graph::lanes <-> graph::left_right", run.stdout
 
 
 def test_no_module_over_the_line_limit() -> None:

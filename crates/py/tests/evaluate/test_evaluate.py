@@ -1,6 +1,6 @@
 """``python -m cooptraj.evaluate`` on the five fixture scenes with a tiny random checkpoint.
 Truths: the Table I metrics of configs I and VI against a brute-force NumPy loop over the six
-modes (independent of cooptraj.evaluate.metrics); the exact column and row layout of the
+modes (independent of cooptraj.nn.metrics); the exact column and row layout of the
 outputs; byte equality of two runs; the sweep grids of SPEC 7 counted by hand."""
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any, Mapping
 
 from .datasets import ArgoverseDataset, BatchLoader, SyntheticDataset, collate, collate_torch
+from .synth_cache import SYNTH_FORMAT_VERSION as SYNTH_FORMAT_VERSION  # not in __all__, as before
 from .synth_cache import synth_cache_folder
 from .tensors import to_torch
 

@@ -4,7 +4,7 @@ sweeps of Figs. 3 and 4 and scene plots in the style of Fig. 5, for a trained mo
 Every configuration reads the scenes in eval mode with the same ``--seed`` at epoch 0, so its
 cooperative draws depend on (seed, 0, scene) only and the same inputs give identical CSVs. The
 metrics count each scene's AOI if all 30 of its future steps are observed
-(:func:`cooptraj.evaluate.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a
+(:func:`cooptraj.nn.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a
 fraction), ``table.md``, ``per_scene.csv`` (each counted scene's AOI errors under every table
 configuration, for analyses of subsets of scenes; :mod:`cooptraj.evaluate.tables`),
 ``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and ``scene_<name>.png``,

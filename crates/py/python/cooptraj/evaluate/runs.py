@@ -1,5 +1,5 @@
 """Running a model over the scenes of one evaluation setting: per-scene AOI errors at K = 6 and
-K = 1 (:func:`cooptraj.evaluate.metrics.aoi_errors`) and the Table I metric columns."""
+K = 1 (:func:`cooptraj.nn.metrics.aoi_errors`) and the Table I metric columns."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import numpy as np
 import torch
 
 from ..data import to_torch
+from ..nn.metrics import AoiErrors, aoi_errors, summarise
 from ..nn.model import CoopTrajNet
 from .configs import METRIC_COLUMNS, DataSource, EvalConfig
-from .metrics import AoiErrors, aoi_errors, summarise
 
 if TYPE_CHECKING:  # pragma: no cover
     from tqdm import tqdm

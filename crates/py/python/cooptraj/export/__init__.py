@@ -25,7 +25,13 @@ if sys.argv[:1] == ["-m"]:
 
 from .architecture import architecture_dict  # noqa: E402
 from .cli import main  # noqa: E402
-from .files import EXPORT_FORMAT, EXPORT_FORMAT_VERSION, ExportError  # noqa: E402
+from .files import (  # noqa: E402
+    EXPORT_FORMAT,
+    EXPORT_FORMAT_VERSION,
+    JSON_FILE,
+    WEIGHTS_FILE,
+    ExportError,
+)
 from .reader import load_export  # noqa: E402
 from .writer import ExportResult, export_checkpoint, export_model  # noqa: E402
 
@@ -34,6 +40,8 @@ __all__ = [
     "EXPORT_FORMAT_VERSION",
     "ExportError",
     "ExportResult",
+    "JSON_FILE",
+    "WEIGHTS_FILE",
     "architecture_dict",
     "export_checkpoint",
     "export_model",

@@ -1,4 +1,5 @@
-"""The network of SPEC section 4 in PyTorch + PyG: configuration, layers and the model."""
+"""The network of SPEC section 4 in PyTorch + PyG: configuration, layers and the model; and the
+AOI metrics of SPEC section 7 (:mod:`.metrics`), which training validation and evaluation share."""
 
 from .config import (
     ARCHITECTURE_RANGES,

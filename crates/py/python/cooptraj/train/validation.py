@@ -15,7 +15,7 @@ from typing import Dict, List, Optional, Sequence
 import torch
 
 from ..data import ArgoverseDataset
-from ..evaluate.metrics import aoi_errors
+from ..nn.metrics import aoi_errors
 from ..nn.model import CoopTrajNet
 from .data import SceneFolder, eval_batches, to_device
 from .ddp import Dist, sum_over_ranks

@@ -9,7 +9,7 @@ from typing import Dict, Mapping
 import torch
 from torch import Tensor
 
-from ..nn.model import Prediction
+from .model import Prediction
 
 __all__ = ["AoiErrors", "MISS_THRESHOLD_M", "aoi_errors", "summarise"]
 

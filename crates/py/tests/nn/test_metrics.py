@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import torch
 from conftest import one_actor
-from cooptraj.evaluate.metrics import aoi_errors, summarise
+from cooptraj.nn.metrics import aoi_errors, summarise
 
 
 def test_metrics_hand_computed() -> None:
