@@ -24,6 +24,8 @@ use crate::weights::{WeightBytes, Weights};
 
 /// The export format versions this engine reads.
 pub const FORMAT_VERSIONS: [u64; 1] = [1];
+/// The `format` tag of `model.json`.
+pub const FORMAT: &str = "cooptraj-model";
 
 /// The parts of `model.json` the engine reads.
 #[derive(Deserialize)]
@@ -156,11 +158,11 @@ fn parse_model_json(json_path: &Path, text: &str) -> Result<ModelJson> {
     let value: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| format_error(json_path, format!("not JSON: {e}")))?;
     match value.get("format").and_then(|f| f.as_str()) {
-        Some("cooptraj-model") => {}
+        Some(FORMAT) => {}
         other => {
             return Err(format_error(
                 json_path,
-                format!("format is {other:?}, expected \"cooptraj-model\""),
+                format!("format is {other:?}, expected {FORMAT:?}"),
             ))
         }
     }

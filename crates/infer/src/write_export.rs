@@ -63,7 +63,7 @@ pub fn write_export(dir: &Path, arch: &Architecture, tensors: &[(String, Vec<f32
         .map_err(|e| Error::invalid("tensors", e.to_string()))?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let json = serde_json::json!({
-        "format": "cooptraj-model",
+        "format": crate::export::FORMAT,
         "format_version": 1,
         "architecture": arch,
         "parameters": arch.parameter_count(),

@@ -286,6 +286,13 @@ fn _panic_for_tests() -> PyResult<()> {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The constants the Python side shares with the Rust crates, defined once there.
+    m.add("NOW_STEP", graph_build::scene::NOW_STEP)?;
+    m.add(
+        "TRAJECTORY_KIND",
+        graph_build::coop::sample::CoopKind::Trajectory as u8,
+    )?;
+    m.add("MISS_THRESHOLD_M", infer::metrics::MISS_THRESHOLD_M)?;
     m.add_class::<Dataset>()?;
     m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(collate, m)?)?;

@@ -5,6 +5,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 __version__: str
+NOW_STEP: int  # the last history step of a scene (graph_build::scene::NOW_STEP)
+TRAJECTORY_KIND: int  # actor_kind of an actor that transmits its trajectory
+MISS_THRESHOLD_M: float  # SPEC §7's miss threshold, metres (infer::metrics)
 
 class Dataset:
     """The scenes of ``scene_dir`` with the maps of ``map_dir`` (``cooptraj.ArgoverseDataset``

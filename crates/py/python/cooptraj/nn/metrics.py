@@ -9,12 +9,13 @@ from typing import Dict, Mapping
 import torch
 from torch import Tensor
 
+from .. import _native
 from .model import Prediction
 
 __all__ = ["AoiErrors", "MISS_THRESHOLD_M", "aoi_errors", "summarise"]
 
-#: A prediction misses when its minFDE exceeds this, metres.
-MISS_THRESHOLD_M = 2.0
+#: A prediction misses when its minFDE exceeds this, metres (infer's ``MISS_THRESHOLD_M``).
+MISS_THRESHOLD_M: float = _native.MISS_THRESHOLD_M
 
 
 @dataclass

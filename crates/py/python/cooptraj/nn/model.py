@@ -9,13 +9,14 @@ from typing import Dict, Mapping, Optional
 import torch
 from torch import Tensor, nn
 
+from .. import _native
 from .config import ModelConfig
 from .layers import ActorTCN, FusionModule, LaneConvBlock, NodeEncoder, relation_edges
 
 __all__ = ["CoopTrajNet", "Prediction", "count_parameters"]
 
-#: Step index of "now" in the actor sequence.
-NOW_STEP = 19
+#: Step index of "now" in the actor sequence (graph-build's ``NOW_STEP``).
+NOW_STEP: int = _native.NOW_STEP
 
 
 @dataclass

@@ -10,12 +10,14 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from .. import _native
 from ..nn.model import Prediction
 
 __all__ = ["LossTerms", "best_mode", "loss_counts", "predicted_actors", "trajectory_loss"]
 
-#: ``actor_kind`` of trajectory actors (their future is given, not predicted).
-TRAJECTORY_KIND = 2
+#: ``actor_kind`` of trajectory actors (their future is given, not predicted; graph-build's
+#: ``CoopKind::Trajectory``).
+TRAJECTORY_KIND: int = _native.TRAJECTORY_KIND
 
 
 @dataclass
