@@ -66,7 +66,7 @@ pub fn csr_from_pairs(rows: &[i64], cols: &[i64], n_rows: usize) -> Result<Csr> 
 }
 
 /// Checks that `ptr` and `cols` form a CSR of `rows` rows over `n_cols` columns.
-fn check_pattern(ptr: &[i64], cols: &[i64], rows: usize, n_cols: usize) -> Result<()> {
+pub(crate) fn check_pattern(ptr: &[i64], cols: &[i64], rows: usize, n_cols: usize) -> Result<()> {
     if ptr.len() != rows + 1 {
         return Err(Error::invalid(
             "ptr",

@@ -54,6 +54,7 @@ pub mod model;
 mod module_order;
 pub mod prediction;
 pub mod profile;
+pub mod stacked_lane_conv;
 pub mod tcn;
 pub mod weights;
 pub mod write_export;

@@ -3,8 +3,9 @@
 One step: indices -> ``dataset.batch`` (Rust builds and collates) -> ``cooptraj.to_torch`` ->
 ``CoopTrajNet.forward`` -> ``trajectory_loss`` -> ``backward`` -> ``Adam.step``.
 
-For each data set and preset, the fast implementation (the default: native LaneConv aggregation,
-GroupNorm of rows as ``layer_norm``) and the plain PyG reference (gather / product /
+For each data set and preset, the fast implementation (the default: the native fused LaneConv
+product, GroupNorm of rows as ``layer_norm``; ``fast-torch`` is the same with the pure-PyTorch
+LaneConv that CUDA runs) and the plain PyG reference (gather / product /
 ``index_add`` per relation, ``nn.GroupNorm``; ``set_impl(model, "plain")``) train side by side
 in the same process from the same initial weights, one step each in turn, so that both see the
 same load on the machine. Reported per variant: the median step time and samples/s; the share of
@@ -19,7 +20,11 @@ the data set, is measured on the synthetic set only) and ``largest``: the real s
 a batch larger than the 69 scenes, indices cycle).
 
     python crates/py/benches/train_step.py [--presets small,paper] [--batch-size 64]
-        [--steps 3] [--seconds 120] [--datasets synthetic,fixtures,largest] [--impls fast,plain]
+        [--steps 3] [--seconds 120] [--datasets synthetic,fixtures,largest]
+        [--impls fast,fast-torch,plain]
+
+The last lines, one per preset and data set: ``train_speedup preset=<p> batch=<b> data=<d>
+threads=<t> fast_sps=<x> plain_sps=<y> ratio=<x/y>`` (inline data, medians).
 """
 
 from __future__ import annotations
@@ -261,6 +266,17 @@ def main() -> None:
             f"| {size / med:.1f} | {speed} | {steady} | {100 * cell.wait_share():.1f} % "
             f"| {max(cell.rss, default=float('nan')):.2f} |"
         )
+    # One line per preset and data set (inline data): the fast form against the plain one.
+    print()
+    for dname, preset, impl, mode, cell in rows:
+        plain = [c for d, p, i, m, c in rows if (d, p, i, m) == (dname, preset, "plain", mode)]
+        if impl == "fast" and mode == "inline" and plain:
+            fast_sps, plain_sps = size / cell.median_step(), size / plain[0].median_step()
+            print(
+                f"train_speedup preset={preset} batch={size} data={dname} "
+                f"threads={torch.get_num_threads()} fast_sps={fast_sps:.2f} "
+                f"plain_sps={plain_sps:.2f} ratio={fast_sps / plain_sps:.2f}"
+            )
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
-//! The trainer's native kernels: the LaneConv aggregation of `cooptraj.nn.layers` (row sums over
-//! a CSR pattern, [`infer::csr`]), on NumPy views of torch CPU tensors, with the GIL released.
+//! The trainer's native kernels, on NumPy views of torch CPU tensors with the GIL released: the
+//! fused LaneConv product of `cooptraj.nn.layers` ([`infer::stacked_lane_conv`], forward and
+//! backward), and the row sums and CSR construction under it ([`infer::csr`]).
 
 use infer::csr::{csr_from_pairs, sum_rows};
+use infer::stacked_lane_conv::{backward, forward, Real, Stacked};
 use numpy::{
     Element, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods,
 };
@@ -114,4 +116,195 @@ pub(crate) fn csr_from_coo<'py>(
             PyArray1::from_vec(py, csr.cols),
         ))
     })
+}
+
+/// A C-contiguous 2-D array of `T` (read-only), or `None` when `a` is another kind of array.
+fn array2<'py, T: Element>(a: &Bound<'py, PyAny>) -> Option<PyReadonlyArray2<'py, T>> {
+    a.extract().ok()
+}
+
+/// The slice of a 2-D array checked C-contiguous, named `name` in the error.
+fn c_slice<'a, T: Element>(
+    py: Python<'_>,
+    name: &str,
+    a: &'a PyReadonlyArray2<'_, T>,
+) -> PyResult<&'a [T]> {
+    require_c_order(py, name, a.is_c_contiguous())?;
+    Ok(slice_of(a.as_slice()))
+}
+
+/// The writable slice of a 2-D array of `T`, named `name` in the error.
+fn c_slice_mut<'a, T: Element>(
+    py: Python<'_>,
+    name: &str,
+    a: &'a mut PyReadwriteArray2<'_, T>,
+) -> PyResult<&'a mut [T]> {
+    require_c_order(py, name, a.is_c_contiguous())?;
+    Ok(a.as_slice_mut().expect("a C-contiguous array has a slice"))
+}
+
+fn lane_conv_forward_typed<T: Real + Element>(
+    py: Python<'_>,
+    (ptr, cols, slots): (&[i64], &[i64], usize),
+    x: PyReadonlyArray2<'_, T>,
+    w_t: PyReadonlyArray2<'_, T>,
+    mut out: PyReadwriteArray2<'_, T>,
+    threads: usize,
+) -> PyResult<()> {
+    let nodes = x.shape()[0];
+    let d_out = out.shape()[1];
+    let (x, w_t) = (c_slice(py, "x", &x)?, c_slice(py, "w_t", &w_t)?);
+    let out = c_slice_mut(py, "out", &mut out)?;
+    let op = Stacked {
+        ptr,
+        cols,
+        nodes,
+        slots,
+    };
+    to_py(py, py.detach(|| forward(op, x, w_t, d_out, out, threads)))
+}
+
+/// The fused LaneConv product `out = [x | A_1 x | ... | A_R x] @ w_t`
+/// ([`infer::stacked_lane_conv::forward`]): `ptr` / `cols` the stacked operator (int64, rows
+/// `u * slots + s`), float32 or float64 `x` [N, d_in], `w_t` [slots * d_in, d_out] and `out`
+/// [N, d_out] (written in place); `threads` >= 1. Bad shapes or indices raise `ArgumentError`
+/// naming the argument.
+#[pyfunction]
+#[pyo3(signature = (ptr, cols, slots, x, w_t, out, threads))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn lane_conv_forward(
+    py: Python<'_>,
+    ptr: PyReadonlyArray1<'_, i64>,
+    cols: PyReadonlyArray1<'_, i64>,
+    slots: usize,
+    x: &Bound<'_, PyAny>,
+    w_t: &Bound<'_, PyAny>,
+    out: &Bound<'_, PyAny>,
+    threads: usize,
+) -> PyResult<()> {
+    guard(|| {
+        require_c_order(py, "ptr", ptr.is_c_contiguous())?;
+        require_c_order(py, "cols", cols.is_c_contiguous())?;
+        let op = (slice_of(ptr.as_slice()), slice_of(cols.as_slice()), slots);
+        if let (Some(x), Some(w), Ok(o)) = (array2(x), array2(w_t), out.extract()) {
+            return lane_conv_forward_typed::<f32>(py, op, x, w, o, threads);
+        }
+        if let (Some(x), Some(w), Ok(o)) = (array2(x), array2(w_t), out.extract()) {
+            return lane_conv_forward_typed::<f64>(py, op, x, w, o, threads);
+        }
+        raise(
+            py,
+            "ArgumentError",
+            "x, w_t and out must be 2-D arrays of one dtype, float32 or float64 (out writable)"
+                .into(),
+        )
+    })
+}
+
+/// The gradients of [`lane_conv_forward`] (`infer::stacked_lane_conv::backward`): over the
+/// transposed stacked operator (`ptr` / `cols`), from `grad` [N, d_out], `x` [N, d_in] and the
+/// stacked weights `w` [slots * d_out, d_in], into `gx` [N, d_in] and `gw_t`
+/// [d_in, slots * d_out] (each written in place when given, `None` to skip it); `threads` >= 1.
+#[pyfunction]
+#[pyo3(signature = (ptr, cols, slots, grad, x, w, gx, gw_t, threads))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn lane_conv_backward(
+    py: Python<'_>,
+    ptr: PyReadonlyArray1<'_, i64>,
+    cols: PyReadonlyArray1<'_, i64>,
+    slots: usize,
+    grad: &Bound<'_, PyAny>,
+    x: &Bound<'_, PyAny>,
+    w: &Bound<'_, PyAny>,
+    gx: Option<&Bound<'_, PyAny>>,
+    gw_t: Option<&Bound<'_, PyAny>>,
+    threads: usize,
+) -> PyResult<()> {
+    guard(|| {
+        require_c_order(py, "ptr", ptr.is_c_contiguous())?;
+        require_c_order(py, "cols", cols.is_c_contiguous())?;
+        let op = (slice_of(ptr.as_slice()), slice_of(cols.as_slice()), slots);
+        if array2::<f32>(grad).is_some() {
+            return lane_conv_backward_typed::<f32>(py, op, (grad, x, w), gx, gw_t, threads);
+        }
+        if array2::<f64>(grad).is_some() {
+            return lane_conv_backward_typed::<f64>(py, op, (grad, x, w), gx, gw_t, threads);
+        }
+        raise(
+            py,
+            "ArgumentError",
+            "grad must be a 2-D float32 or float64 array".into(),
+        )
+    })
+}
+
+/// A 2-D array of `T` named `name`, or `ArgumentError`.
+fn readable<'py, T: Element>(
+    py: Python<'_>,
+    name: &str,
+    a: &Bound<'py, PyAny>,
+) -> PyResult<PyReadonlyArray2<'py, T>> {
+    array2(a).map_or_else(
+        || {
+            raise(
+                py,
+                "ArgumentError",
+                format!("{name} must be a 2-D array of the dtype of grad"),
+            )
+        },
+        Ok,
+    )
+}
+
+/// A writable 2-D array of `T` named `name`, or `ArgumentError`.
+fn writable<'py, T: Element>(
+    py: Python<'_>,
+    name: &str,
+    a: &Bound<'py, PyAny>,
+) -> PyResult<PyReadwriteArray2<'py, T>> {
+    a.extract().or_else(|_| {
+        raise(
+            py,
+            "ArgumentError",
+            format!("{name} must be a writable 2-D array of the dtype of grad"),
+        )
+    })
+}
+
+fn lane_conv_backward_typed<T: Real + Element>(
+    py: Python<'_>,
+    (ptr, cols, slots): (&[i64], &[i64], usize),
+    (grad, x, w): (&Bound<'_, PyAny>, &Bound<'_, PyAny>, &Bound<'_, PyAny>),
+    gx: Option<&Bound<'_, PyAny>>,
+    gw_t: Option<&Bound<'_, PyAny>>,
+    threads: usize,
+) -> PyResult<()> {
+    let (grad, x, w) = (
+        readable::<T>(py, "grad", grad)?,
+        readable::<T>(py, "x", x)?,
+        readable::<T>(py, "w", w)?,
+    );
+    let mut gx = gx.map(|a| writable::<T>(py, "gx", a)).transpose()?;
+    let mut gw_t = gw_t.map(|a| writable::<T>(py, "gw_t", a)).transpose()?;
+    let nodes = grad.shape()[0];
+    let (grad, x, w) = (
+        c_slice(py, "grad", &grad)?,
+        c_slice(py, "x", &x)?,
+        c_slice(py, "w", &w)?,
+    );
+    let gx = gx.as_mut().map(|a| c_slice_mut(py, "gx", a)).transpose()?;
+    let gw_t = gw_t
+        .as_mut()
+        .map(|a| c_slice_mut(py, "gw_t", a))
+        .transpose()?;
+    let op = Stacked {
+        ptr,
+        cols,
+        nodes,
+        slots,
+    };
+    to_py(
+        py,
+        py.detach(|| backward(op, grad, x, w, gx, gw_t, threads)),
+    )
 }

@@ -300,6 +300,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::gemm_gflops, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;
+    m.add_function(wrap_pyfunction!(kernels::lane_conv_forward, m)?)?;
+    m.add_function(wrap_pyfunction!(kernels::lane_conv_backward, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_threads, m)?)?;
     m.add_function(wrap_pyfunction!(engine::architecture_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;

@@ -63,6 +63,38 @@ def csr_sum_rows(
     ``len(cols)``, non-decreasing) and ``cols`` (rows of ``x``); ``threads`` >= 1. The result does
     not depend on ``threads``. Raises ``ArgumentError`` naming the bad argument."""
 
+def lane_conv_forward(
+    ptr: "np.ndarray",
+    cols: "np.ndarray",
+    slots: int,
+    x: "np.ndarray",
+    w_t: "np.ndarray",
+    out: "np.ndarray",
+    threads: int,
+) -> None:
+    """The fused LaneConv product ``out = [x | A_1 x | ... | A_R x] @ w_t``, in place: int64
+    ``ptr`` / ``cols`` the stacked operator over N nodes (row ``u * slots + s``, columns in
+    [0, N)), float32 or float64 C-contiguous ``x`` [N, d_in], ``w_t`` [slots * d_in, d_out] and
+    ``out`` [N, d_out]; ``threads`` >= 1. The result does not depend on ``threads``. Raises
+    ``ArgumentError`` naming the bad argument."""
+
+def lane_conv_backward(
+    ptr: "np.ndarray",
+    cols: "np.ndarray",
+    slots: int,
+    grad: "np.ndarray",
+    x: "np.ndarray",
+    w: "np.ndarray",
+    gx: "Optional[np.ndarray]",
+    gw_t: "Optional[np.ndarray]",
+    threads: int,
+) -> None:
+    """The gradients of :func:`lane_conv_forward` over the transposed stacked operator
+    (``ptr`` / ``cols``, row ``v * slots + s``): from ``grad`` [N, d_out], ``x`` [N, d_in] and
+    the stacked weights ``w`` [slots * d_out, d_in], ``gx = (A^T grad) @ w`` [N, d_in] and
+    ``gw_t = x^T (A^T grad)`` [d_in, slots * d_out], each written in place when given (``None``
+    skips it); one dtype throughout; ``threads`` >= 1, the result independent of it."""
+
 def csr_from_coo(
     rows: "np.ndarray", cols: "np.ndarray", n_rows: int
 ) -> Tuple["np.ndarray", "np.ndarray"]:

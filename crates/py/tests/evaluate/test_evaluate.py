@@ -243,3 +243,15 @@ def test_synthetic_scenes(
     assert len(list(out.glob("scene_*.png"))) == 1
     printed = capsys.readouterr().out
     assert "VI " in printed and "of 3 scenes evaluated" in printed
+
+
+def test_device_cuda_without_cuda_exits_1_naming_it(
+    ckpt: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    if torch.cuda.is_available():
+        pytest.skip("this machine has CUDA: --device cuda is valid here")
+    out = tmp_path / "out"
+    assert main(_args(ckpt, out, "--no-sweeps", "--device", "cuda")) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: --device cuda: no CUDA device is available"]
+    assert not out.exists()

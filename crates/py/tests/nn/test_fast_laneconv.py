@@ -1,7 +1,8 @@
-"""The fast LaneConv (aggregate first, one stacked product, block CSR shared by MapNet and L2L)
+"""The fast LaneConv (aggregate first, one stacked product over operators shared by MapNet and
+L2L), in both of its forms (the native fused kernel and the pure-PyTorch form that CUDA takes),
 against the plain reference (gather, product and index_add per relation): the same outputs and
 gradients within float32 tolerance on a real fixture batch, including empty edge sets and zero
-lane nodes, and the same state dict keys."""
+lane nodes, and the same state dict keys; and which form each device and dtype gets."""
 
 from __future__ import annotations
 
@@ -14,9 +15,10 @@ import torch
 from conftest import MAPS, SCENES
 from cooptraj import _native
 from cooptraj.errors import ArgumentError
-from cooptraj.nn import CoopTrajNet, config_from_preset, layers
-from cooptraj.nn.layers import LaneConvBlock, LaneGraph, _FastLaneConv, set_impl
+from cooptraj.nn import CoopTrajNet, config_from_preset, stacked_lane_conv
+from cooptraj.nn.layers import LaneConvBlock, set_impl
 from cooptraj.nn.probe import without_lanes
+from cooptraj.nn.stacked_lane_conv import LaneGraph, form_for, stacked_product
 from cooptraj.train.loss import trajectory_loss
 from torch import Tensor
 
@@ -59,8 +61,15 @@ def _run(
     return y.detach(), x.grad, {k: p.grad for k, p in block.named_parameters()}
 
 
-def _compare(block: LaneConvBlock, x: Tensor, edges: List[Tensor], dtype: torch.dtype) -> None:
+def _compare(
+    block: LaneConvBlock,
+    x: Tensor,
+    edges: List[Tensor],
+    dtype: torch.dtype,
+    impl: str = "fast",
+) -> None:
     fast = copy.deepcopy(block).to(dtype)
+    fast.impl = impl
     plain = copy.deepcopy(block).to(dtype)
     plain.impl = "plain"
     x = x.to(dtype)
@@ -78,14 +87,18 @@ def _compare(block: LaneConvBlock, x: Tensor, edges: List[Tensor], dtype: torch.
             _close(gwf[k], gwp[k], f"gradient of {k}")
 
 
-@pytest.mark.parametrize("block_bytes", [None, 1])
+@pytest.mark.parametrize("form, block_bytes", [("native", None), ("torch", None), ("torch", 1)])
 def test_operator_matches_the_reference_sum(
-    batch: Dict[str, Tensor], block_bytes: Optional[int], monkeypatch: pytest.MonkeyPatch
+    batch: Dict[str, Tensor],
+    form: str,
+    block_bytes: Optional[int],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """``t = W_ctr x + sum_r sum_(u<-v) W_r x_v`` and both of its gradients, in float32, in one
+    """``t = W_ctr x + sum_r sum_(u<-v) W_r x_v`` and both of its gradients, in float32: the
+    native kernel (its own blocks and chunks: crates/infer's tests), and the torch form in one
     block and in blocks of 16 nodes (edges crossing block boundaries both ways)."""
     if block_bytes is not None:
-        monkeypatch.setattr(layers, "_BLOCK_BYTES", block_bytes)
+        monkeypatch.setattr(stacked_lane_conv, "_BLOCK_BYTES", block_bytes)
     torch.manual_seed(0)
     edges = _lane_edges(batch)
     n, d = batch["lane_ctr"].shape[0], 32
@@ -98,26 +111,85 @@ def test_operator_matches_the_reference_sum(
         t = t.index_add(0, e[1], x[e[0]] @ w[(r + 1) * d : (r + 2) * d].T)
     ref = torch.autograd.grad(t, [x, w], g)
     graph = LaneGraph(edges, n)
-    fwd, bwd = graph.blocks(torch.float32, d)
-    assert (len(fwd), len(bwd)) == ((1, 1) if block_bytes is None else (-(-n // 16),) * 2)
-    out = _FastLaneConv.apply(x, w, graph)
+    if form == "torch":
+        fwd, bwd = graph.blocks(torch.float32, d)
+        assert (len(fwd), len(bwd)) == ((1, 1) if block_bytes is None else (-(-n // 16),) * 2)
+    out = stacked_product(x, w, graph, form)
     _close(out, t, "t")
     for a, b, what in zip(torch.autograd.grad(out, [x, w], g), ref, ["dt/dx", "dt/dw"]):
         _close(a, b, what)
 
 
+def test_each_device_and_dtype_gets_its_form(
+    batch: Dict[str, Tensor], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The native kernel takes CPU float32 and float64; everything else (CUDA, half precision,
+    any other device) the pure-PyTorch form, which is then the code that runs there."""
+    assert form_for(torch.device("cpu"), torch.float32) == "native"
+    assert form_for(torch.device("cpu"), torch.float64) == "native"
+    for device, dtype in [
+        ("cpu", torch.bfloat16),
+        ("cpu", torch.float16),
+        ("cuda", torch.float32),
+        ("cuda", torch.float16),
+        ("mps", torch.float32),
+        ("meta", torch.float32),
+    ]:
+        assert form_for(torch.device(device), dtype) == "torch", (device, dtype)
+    # The block's dispatch: count the calls into each form.
+    calls: List[str] = []
+    for name, cls in [("native", stacked_lane_conv._NativeProduct)] + [
+        ("torch", stacked_lane_conv._TorchProduct)
+    ]:
+        apply = cls.apply
+
+        def counted(*args: Any, _apply: Any = apply, _name: str = name) -> Tensor:
+            calls.append(_name)
+            return _apply(*args)
+
+        monkeypatch.setattr(cls, "apply", counted)
+    block = LaneConvBlock(8, LANE_REL, 1)
+    edges = _lane_edges(batch)
+    x = torch.randn(batch["lane_ctr"].shape[0], 8)
+    for impl, dtype, want in [
+        ("fast", torch.float32, "native"),
+        ("fast", torch.float64, "native"),
+        ("fast-torch", torch.float32, "torch"),
+    ]:
+        calls.clear()
+        block.impl = impl
+        block.to(dtype)(x.to(dtype), block.prepare(edges, x.shape[0]))
+        assert calls == [want], (impl, dtype, calls)
+    with pytest.raises(ValueError, match="native kernel takes CPU float32/float64"):
+        stacked_product(
+            x.half(), torch.zeros(15 * 8, 8).half(), LaneGraph(edges, x.shape[0]), "native"
+        )
+
+
+def test_torch_csr_equals_the_native_counting_sort() -> None:
+    g = torch.Generator().manual_seed(5)
+    rows = torch.randint(0, 50, (400,), generator=g)
+    cols = torch.randint(0, 30, (400,), generator=g)
+    for a, b in zip(
+        stacked_lane_conv._csr_torch(rows, cols, 50), stacked_lane_conv._csr_native(rows, cols, 50)
+    ):
+        assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize("impl", ["fast", "fast-torch"])
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
 def test_block_matches_plain_on_a_fixture_batch(
-    batch: Dict[str, Tensor], dtype: torch.dtype
+    batch: Dict[str, Tensor], dtype: torch.dtype, impl: str
 ) -> None:
     torch.manual_seed(0)
     d = 32
     block = LaneConvBlock(d, LANE_REL, 4)
     x = torch.randn(batch["lane_ctr"].shape[0], d)
-    _compare(block, x, _lane_edges(batch), dtype)
+    _compare(block, x, _lane_edges(batch), dtype, impl)
 
 
-def test_empty_edge_sets_and_zero_nodes(batch: Dict[str, Tensor]) -> None:
+@pytest.mark.parametrize("impl", ["fast", "fast-torch"])
+def test_empty_edge_sets_and_zero_nodes(batch: Dict[str, Tensor], impl: str) -> None:
     torch.manual_seed(0)
     d = 16
     block = LaneConvBlock(d, LANE_REL, 2)
@@ -126,11 +198,11 @@ def test_empty_edge_sets_and_zero_nodes(batch: Dict[str, Tensor]) -> None:
     x = torch.randn(n, d)
     # Some relations empty (left, right, the longest dilations).
     some = [e if i < 4 or i in (6, 7) else e[:, :0] for i, e in enumerate(edges)]
-    _compare(block, x, some, torch.float32)
+    _compare(block, x, some, torch.float32, impl)
     graph = block.prepare(some, n)
     assert isinstance(graph, LaneGraph) and graph.used == [0, 1, 2, 3, 6, 7]
     # Every relation empty: only the centre term.
-    _compare(block, x, [e[:, :0] for e in edges], torch.float32)
+    _compare(block, x, [e[:, :0] for e in edges], torch.float32, impl)
     # Zero lane nodes: the block is the identity map on an empty [0, d] array.
     empty = [e[:, :0] for e in edges]
     assert isinstance(block.prepare(empty, 0), list)
@@ -138,10 +210,12 @@ def test_empty_edge_sets_and_zero_nodes(batch: Dict[str, Tensor]) -> None:
     assert y.shape == (0, d)
 
 
-def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> None:
+@pytest.mark.parametrize("impl", ["fast", "fast-torch"])
+def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor], impl: str) -> None:
     torch.manual_seed(0)
     config = config_from_preset("tiny")
     fast = CoopTrajNet(config)
+    set_impl(fast, impl)
     keys_before = list(fast.state_dict().keys())
     plain = copy.deepcopy(fast)
     set_impl(plain, "plain")
@@ -151,7 +225,7 @@ def test_model_fast_vs_plain_and_state_dict_keys(batch: Dict[str, Tensor]) -> No
     assert "mapnet.rel.1.right.weight" in keys_before and "l2l.rel.1.left.weight" in keys_before
     plain.load_state_dict(fast.state_dict())
     fast.load_state_dict(plain.state_dict())
-    assert {m.impl for m in fast.modules() if isinstance(m, LaneConvBlock)} == {"fast"}
+    assert {m.impl for m in fast.modules() if isinstance(m, LaneConvBlock)} == {impl}
     assert {getattr(m, "impl", "plain") for m in plain.modules()} == {"plain"}
 
     pf, pp = fast(batch), plain(batch)
@@ -189,6 +263,42 @@ def test_unknown_impl_is_an_error() -> None:
     block = LaneConvBlock(8, ["pre0"], 1)
     with pytest.raises(ValueError, match="unknown implementation"):
         set_impl(block, "sparse")
+
+
+def test_native_lane_conv_kernel_errors_name_the_argument(batch: Dict[str, Tensor]) -> None:
+    edges = _lane_edges(batch)
+    n = batch["lane_ctr"].shape[0]
+    graph = LaneGraph(edges, n)
+    (fp, fc), (bp, bc) = graph.forward_csr, graph.backward_csr
+    s, d = graph.slots, 4
+    x, out = torch.zeros(n, d), torch.zeros(n, d)
+    w_t, w = torch.zeros(s * d, d), torch.zeros(s * d, d)
+    fwd = (fp.numpy(), fc.numpy(), s)
+    _native.lane_conv_forward(*fwd, x.numpy(), w_t.numpy(), out.numpy(), 2)
+    for args, match in [
+        ((x.numpy(), w_t[1:].numpy(), out.numpy()), "w_t"),
+        ((x.numpy(), w_t.numpy(), out[1:].numpy()), "out"),
+        ((x.numpy(), w_t.numpy(), out.double().numpy()), "float32 or float64"),
+        ((x.numpy(), w_t.numpy(), torch.zeros(d, n).T.numpy()), "C-contiguous"),
+    ]:
+        with pytest.raises(ArgumentError, match=match):
+            _native.lane_conv_forward(*fwd, *args, 1)
+    with pytest.raises(ArgumentError, match="cols"):
+        _native.lane_conv_forward(
+            fp.numpy(), (fc + n).numpy(), s, x.numpy(), w_t.numpy(), out.numpy(), 1
+        )
+    bwd = (bp.numpy(), bc.numpy(), s)
+    gx, gw_t = torch.zeros(n, d), torch.zeros(d, s * d)
+    _native.lane_conv_backward(*bwd, out.numpy(), x.numpy(), w.numpy(), gx.numpy(), gw_t.numpy(), 2)
+    _native.lane_conv_backward(*bwd, out.numpy(), x.numpy(), w.numpy(), None, None, 1)
+    with pytest.raises(ArgumentError, match="gw_t"):
+        _native.lane_conv_backward(
+            *bwd, out.numpy(), x.numpy(), w.numpy(), None, gw_t[1:].numpy(), 1
+        )
+    with pytest.raises(ArgumentError, match="gx"):
+        _native.lane_conv_backward(
+            *bwd, out.numpy(), x.numpy(), w.numpy(), gx.double().numpy(), None, 1
+        )
 
 
 def test_native_row_sums_against_a_dense_product() -> None:

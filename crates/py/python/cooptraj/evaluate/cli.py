@@ -62,6 +62,12 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the cooperative draws")
     p.add_argument(
+        "--device",
+        choices=("cpu", "cuda"),
+        default="cpu",
+        help="where the model runs (default cpu)",
+    )
+    p.add_argument(
         "--max-scenes", type=int, default=None, metavar="N", help="evaluate only the first N scenes"
     )
     p.add_argument("--no-sweeps", action="store_true", help="skip the theta and beta sweeps")
@@ -134,6 +140,7 @@ def _eval_json(
         "generator_seed": args.generator_seed if args.synthetic is not None else None,
         "seed": args.seed,
         "epoch": 0,
+        "device": args.device,
         "scenes": scenes,
         "scenes_counted": counted,
         "configs": {
@@ -157,11 +164,13 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.model, args.baseline):  # every input is checked before torch loads
         if path is not None:
             _check_model_path(path)
-    models = {"model": _load(args.model)}
-    if args.baseline is not None:
-        models["baseline"] = _load(args.baseline)
-
     import torch
+
+    if args.device == "cuda" and not torch.cuda.is_available():
+        raise ValueError("--device cuda: no CUDA device is available")
+    models = {"model": _load(args.model).to(args.device)}
+    if args.baseline is not None:
+        models["baseline"] = _load(args.baseline).to(args.device)
 
     threads = args.threads
     previous = torch.get_num_threads()
@@ -211,6 +220,7 @@ def _run_loaded(
                     seed=args.seed,
                     batch_size=args.batch_size,
                     threads=threads,
+                    device=args.device,
                     progress=bar,
                 )
             return cache[key]

@@ -71,10 +71,12 @@ def evaluate_config(
     seed: int,
     batch_size: int,
     threads: int,
+    device: str = "cpu",
     progress: "Optional[tqdm]" = None,
 ) -> ConfigResult:
-    """Runs ``model`` (in eval mode) on every scene of ``source`` under ``config``, in index
-    order, batch by batch; ``progress`` advances by one per batch."""
+    """Runs ``model`` (in eval mode, on ``device``, where its parameters are) on every scene of
+    ``source`` under ``config``, in index order, batch by batch; ``progress`` advances by one per
+    batch."""
     model.eval()
     dataset = source.dataset(config, seed)
     indices = source.indices(dataset)
@@ -83,7 +85,7 @@ def evaluate_config(
     names: List[str] = []
     for idx in batches_of(indices, batch_size):
         arrays = dataset.batch(idx, threads)
-        batch = to_torch(arrays)
+        batch = to_torch(arrays, device)
         pred = model(batch)
         k6.append(aoi_errors(pred, batch, 6))
         k1.append(aoi_errors(pred, batch, 1))

@@ -39,13 +39,13 @@ def aoi_best_prediction(model: CoopTrajNet, sample: Mapping[str, Any]) -> AoiPre
     """Runs ``model`` on one scene's graph (a batch of one) and picks the AOI's mode whose final
     point is nearest the ground truth (among all M modes)."""
     model.eval()
-    batch = to_torch(dict(sample))
+    batch = to_torch(dict(sample), next(model.parameters()).device)
     pred = model(batch)
-    traj = pred.traj[0].numpy()  # the AOI is actor 0: [M, H, 2]
+    traj = pred.traj[0].cpu().numpy()  # the AOI is actor 0: [M, H, 2]
     gt = np.asarray(sample["gt_future"])[0]
     fde = np.linalg.norm(traj[:, -1] - gt[-1], axis=1)
     m = int(np.argmin(fde))
-    return AoiPrediction(traj[m], float(fde[m]), m, float(pred.probs[0, m]))
+    return AoiPrediction(traj[m], float(fde[m]), m, float(pred.probs[0, m].cpu()))
 
 
 def aoi_history(sample: Mapping[str, Any], actor: int = 0) -> np.ndarray:

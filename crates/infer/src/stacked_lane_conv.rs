@@ -1,0 +1,490 @@
+//! The LaneConv product of training (SPEC 4.3) as one fused kernel, forward and backward:
+//! `t = [x | A_1 x | ... | A_R x] @ W_t`, the aggregation and the product done together in
+//! cache-sized blocks of rows, so that the `[N, S * d]` aggregate is never whole in memory.
+//!
+//! The operator is stacked: one 0/1 CSR pattern ([`Stacked`]) whose row `u * S + s` holds the
+//! sources of node `u` in slot `s` (slot 0 the centre, `u` itself; slot `1 + r` relation `r`), so
+//! that the rows of nodes `first..end` aggregate into the `[end - first, S * d]` block that one
+//! matmul multiplies by the stacked weights. The backward runs over the transposed pattern (row
+//! `v * S + s` holds the targets `u` of `v`'s edges in slot `s`): with `P = A^T g`,
+//! `dL/dx = P @ W` and `dL/dW_t = x^T P`.
+//!
+//! Work is split into chunks of [`CHUNK_ROWS`] nodes, whatever the thread count: each chunk is one
+//! thread's, its blocks run in order with single-threaded matmuls, and the weight gradient is the
+//! sum of one partial per chunk, added in chunk order. So the results are the same bit for bit
+//! for any `threads`.
+
+use faer::linalg::matmul::matmul;
+use faer::traits::ComplexField;
+use faer::{Accum, MatMut, MatRef, Par};
+
+use crate::csr::check_pattern;
+use crate::error::{Error, Result};
+
+/// Bytes of one block's aggregate, `[B, S * d]`: 512 KiB, half of a core's L2 cache on the
+/// machines measured (BENCHMARKS.md, "Training step": 256 KiB to 16 MiB were tried).
+pub const BLOCK_BYTES: usize = 512 << 10;
+/// The fewest nodes of a block: wide rows (d = 256) still get blocks of 256 nodes, so that each
+/// block's matmul reads the stacked weights once for enough rows to stay compute-bound.
+pub const MIN_BLOCK_ROWS: usize = 256;
+/// Nodes per chunk: the unit of a thread's work and of the weight gradient's partial sums.
+pub const CHUNK_ROWS: usize = 4096;
+
+/// A real scalar the kernels run on: `f32` or `f64`.
+pub trait Real: ComplexField + Copy + Default + std::ops::AddAssign + Send + Sync {
+    /// 1.
+    const ONE: Self;
+}
+
+impl Real for f32 {
+    const ONE: Self = 1.0;
+}
+
+impl Real for f64 {
+    const ONE: Self = 1.0;
+}
+
+/// A stacked 0/1 operator over `nodes` nodes and `slots` slots: row `u * slots + s`, columns
+/// (node ids) `cols[ptr[row]..ptr[row + 1]]`.
+#[derive(Debug, Clone, Copy)]
+pub struct Stacked<'a> {
+    /// Row pointers, `[nodes * slots + 1]`.
+    pub ptr: &'a [i64],
+    /// Column (node) of each entry.
+    pub cols: &'a [i64],
+    /// Number of nodes (the rows of `x` and of the output).
+    pub nodes: usize,
+    /// Slots per node, at least 1.
+    pub slots: usize,
+}
+
+impl Stacked<'_> {
+    /// Checks the pattern: `slots >= 1`, `nodes * slots` rows, columns in `[0, nodes)`.
+    fn check(&self) -> Result<()> {
+        if self.slots == 0 {
+            return Err(Error::invalid("slots", "must be at least 1"));
+        }
+        let rows = self.nodes.checked_mul(self.slots).ok_or_else(|| {
+            Error::invalid(
+                "slots",
+                format!("{} nodes x {} slots overflow", self.nodes, self.slots),
+            )
+        })?;
+        check_pattern(self.ptr, self.cols, rows, self.nodes)
+    }
+
+    /// Nodes per block for rows of `width` values of `T`.
+    fn block_rows<T>(&self, width: usize) -> usize {
+        let row_bytes = self.slots * width * std::mem::size_of::<T>();
+        (BLOCK_BYTES / row_bytes.max(1)).clamp(MIN_BLOCK_ROWS, CHUNK_ROWS)
+    }
+
+    /// `z = ` the aggregate of nodes `first..first + z.len() / (slots * width)`: per row, the
+    /// sum of the `x` rows its columns name, in column order (zero without columns).
+    fn aggregate<T: Real>(&self, x: &[T], width: usize, first: usize, z: &mut [T]) {
+        let row0 = first * self.slots;
+        for (i, out) in z.chunks_exact_mut(width).enumerate() {
+            let (a, b) = (self.ptr[row0 + i] as usize, self.ptr[row0 + i + 1] as usize);
+            out.fill(T::default());
+            for &c in &self.cols[a..b] {
+                for (o, &v) in out.iter_mut().zip(&x[c as usize * width..][..width]) {
+                    *o += v;
+                }
+            }
+        }
+    }
+}
+
+/// Checks that `a` holds `rows x cols` values; `name` names it in the error.
+fn check_len(name: &'static str, a: usize, rows: usize, cols: usize) -> Result<()> {
+    match rows.checked_mul(cols) {
+        Some(n) if n == a => Ok(()),
+        _ => Err(Error::invalid(
+            name,
+            format!("{a} values, expected {rows} x {cols}"),
+        )),
+    }
+}
+
+/// Runs `work(first_chunk, end_chunk, out_part)` on up to `threads` threads over the chunks of
+/// `nodes` nodes, each thread a contiguous range of chunks and the matching rows of `out`
+/// (`row_width` values per node).
+fn over_chunks<T: Send>(
+    nodes: usize,
+    threads: usize,
+    out: &mut [T],
+    row_width: usize,
+    work: impl Fn(usize, usize, &mut [T]) + Sync,
+) {
+    let chunks = nodes.div_ceil(CHUNK_ROWS);
+    let parts = threads.clamp(1, chunks.max(1));
+    let per_part = chunks.div_ceil(parts).max(1);
+    if parts == 1 {
+        work(0, chunks, out);
+        return;
+    }
+    std::thread::scope(|s| {
+        for (p, part) in out
+            .chunks_mut(per_part * CHUNK_ROWS * row_width)
+            .enumerate()
+        {
+            let work = &work;
+            let first = p * per_part;
+            s.spawn(move || work(first, (first + per_part).min(chunks), part));
+        }
+    });
+}
+
+/// The forward product: `out[u] = sum_s (A_s x)[u] @ w_t[s * d_in..][..d_in]`, for `x`
+/// `[nodes, d_in]`, the stacked transposed weights `w_t` `[slots * d_in, d_out]` and `out`
+/// `[nodes, d_out]`, all row-major, on `threads` (>= 1) threads. Every shape and index is
+/// checked ([`Error::InvalidArgument`] naming the argument).
+pub fn forward<T: Real>(
+    op: Stacked<'_>,
+    x: &[T],
+    w_t: &[T],
+    d_out: usize,
+    out: &mut [T],
+    threads: usize,
+) -> Result<()> {
+    op.check()?;
+    let n = op.nodes;
+    if n == 0 {
+        return check_len("out", out.len(), 0, d_out);
+    }
+    if !x.len().is_multiple_of(n) || x.is_empty() {
+        return Err(Error::invalid(
+            "x",
+            format!("{} values for {n} nodes", x.len()),
+        ));
+    }
+    let d_in = x.len() / n;
+    let k = op.slots * d_in;
+    check_len("w_t", w_t.len(), k, d_out)?;
+    check_len("out", out.len(), n, d_out)?;
+    let w_t = MatRef::from_row_major_slice(w_t, k, d_out);
+    let block = op.block_rows::<T>(d_in);
+    over_chunks(n, threads, out, d_out, |c0, c1, part| {
+        let mut z = vec![T::default(); block * k];
+        let first_node = c0 * CHUNK_ROWS;
+        let end_node = (c1 * CHUNK_ROWS).min(n);
+        for first in (first_node..end_node).step_by(block) {
+            let rows = block.min(end_node - first);
+            let z = &mut z[..rows * k];
+            op.aggregate(x, d_in, first, z);
+            let dst = &mut part[(first - first_node) * d_out..][..rows * d_out];
+            matmul(
+                MatMut::from_row_major_slice_mut(dst, rows, d_out),
+                Accum::Replace,
+                MatRef::from_row_major_slice(z, rows, k),
+                w_t,
+                T::ONE,
+                Par::Seq,
+            );
+        }
+    });
+    Ok(())
+}
+
+/// The gradients of [`forward`] from `grad` (`dL/dt`, `[nodes, d_out]`), over the transposed
+/// operator `op_t`: `gx = (A^T grad) @ w` (`w` the stacked weights `[slots * d_out, d_in]`,
+/// `gx` `[nodes, d_in]`) and `gw_t = x^T (A^T grad)` (`[d_in, slots * d_out]`, overwritten),
+/// each only when asked for. Shapes and indices are checked as in [`forward`].
+pub fn backward<T: Real>(
+    op_t: Stacked<'_>,
+    grad: &[T],
+    x: &[T],
+    w: &[T],
+    gx: Option<&mut [T]>,
+    gw_t: Option<&mut [T]>,
+    threads: usize,
+) -> Result<()> {
+    op_t.check()?;
+    let n = op_t.nodes;
+    if n == 0 {
+        if let Some(g) = gw_t {
+            g.fill(T::default());
+        }
+        return Ok(());
+    }
+    let (d_out, d_in) = (grad.len() / n, x.len() / n);
+    check_len("grad", grad.len(), n, d_out.max(1))?;
+    check_len("x", x.len(), n, d_in.max(1))?;
+    let k = op_t.slots * d_out;
+    check_len("w", w.len(), k, d_in)?;
+    if let Some(g) = &gx {
+        check_len("gx", g.len(), n, d_in)?;
+    }
+    if let Some(g) = &gw_t {
+        check_len("gw_t", g.len(), d_in, k)?;
+    }
+    let want_w = gw_t.is_some();
+    let chunks = n.div_ceil(CHUNK_ROWS);
+    let wk = if want_w { d_in * k } else { 0 };
+    // One partial weight gradient per chunk, summed in chunk order below.
+    let mut partials = vec![T::default(); chunks * wk];
+    let block = op_t.block_rows::<T>(d_out);
+    let w = MatRef::from_row_major_slice(w, k, d_in);
+    // Chunks `c0..c1`, their rows of `gx` and their partials.
+    let run = |c0: usize, c1: usize, mut gx_part: Option<&mut [T]>, gw_part: &mut [T]| {
+        let mut buf = vec![T::default(); block * k];
+        for c in c0..c1 {
+            let end_node = ((c + 1) * CHUNK_ROWS).min(n);
+            for first in (c * CHUNK_ROWS..end_node).step_by(block) {
+                let rows = block.min(end_node - first);
+                let p = &mut buf[..rows * k];
+                op_t.aggregate(grad, d_out, first, p);
+                let p = MatRef::from_row_major_slice(p, rows, k);
+                if let Some(g) = gx_part.as_deref_mut() {
+                    let dst = &mut g[(first - c0 * CHUNK_ROWS) * d_in..][..rows * d_in];
+                    matmul(
+                        MatMut::from_row_major_slice_mut(dst, rows, d_in),
+                        Accum::Replace,
+                        p,
+                        w,
+                        T::ONE,
+                        Par::Seq,
+                    );
+                }
+                if want_w {
+                    let xb = &x[first * d_in..][..rows * d_in];
+                    matmul(
+                        MatMut::from_row_major_slice_mut(
+                            &mut gw_part[(c - c0) * wk..][..wk],
+                            d_in,
+                            k,
+                        ),
+                        Accum::Add,
+                        MatRef::from_row_major_slice(xb, rows, d_in).transpose(),
+                        p,
+                        T::ONE,
+                        Par::Seq,
+                    );
+                }
+            }
+        }
+    };
+    let parts = threads.clamp(1, chunks);
+    let per_part = chunks.div_ceil(parts);
+    if parts == 1 {
+        run(0, chunks, gx, &mut partials);
+    } else {
+        std::thread::scope(|s| {
+            let (mut gx_rest, mut gw_rest) = (gx, partials.as_mut_slice());
+            for c0 in (0..chunks).step_by(per_part) {
+                let c1 = (c0 + per_part).min(chunks);
+                let rows = (c1 * CHUNK_ROWS).min(n) - c0 * CHUNK_ROWS;
+                let gx_part = gx_rest.take().map(|g| {
+                    let (part, rest) = g.split_at_mut(rows * d_in);
+                    gx_rest = Some(rest);
+                    part
+                });
+                let (gw_part, rest) = std::mem::take(&mut gw_rest).split_at_mut((c1 - c0) * wk);
+                gw_rest = rest;
+                let run = &run;
+                s.spawn(move || run(c0, c1, gx_part, gw_part));
+            }
+        });
+    }
+    if let Some(g) = gw_t {
+        g.fill(T::default());
+        for part in partials.chunks_exact(wk) {
+            for (o, &v) in g.iter_mut().zip(part) {
+                *o += v;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::csr::csr_from_pairs;
+
+    /// A small deterministic generator (xorshift).
+    struct Rng(u64);
+
+    impl Rng {
+        fn below(&mut self, m: u64) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0 % m
+        }
+
+        fn value(&mut self) -> f64 {
+            self.below(2001) as f64 / 1000.0 - 1.0
+        }
+    }
+
+    /// Random relations over `n` nodes: per slot `s >= 1`, edges `(source, target)`.
+    fn relations(rng: &mut Rng, n: usize, slots: usize, edges: usize) -> Vec<Vec<(i64, i64)>> {
+        (1..slots)
+            .map(|_| {
+                (0..edges)
+                    .map(|_| (rng.below(n as u64) as i64, rng.below(n as u64) as i64))
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The stacked forward pattern (row `u * S + s`, columns the sources) and its transpose
+    /// (row `v * S + s`, columns the targets), slot 0 the identity.
+    fn patterns(rel: &[Vec<(i64, i64)>], n: usize) -> (Csr2, Csr2) {
+        let s = rel.len() + 1;
+        let (mut fr, mut fc, mut br, mut bc) = (vec![], vec![], vec![], vec![]);
+        for u in 0..n as i64 {
+            fr.push(u * s as i64);
+            fc.push(u);
+            br.push(u * s as i64);
+            bc.push(u);
+        }
+        for (r, edges) in rel.iter().enumerate() {
+            for &(src, tgt) in edges {
+                fr.push(tgt * s as i64 + 1 + r as i64);
+                fc.push(src);
+                br.push(src * s as i64 + 1 + r as i64);
+                bc.push(tgt);
+            }
+        }
+        let f = csr_from_pairs(&fr, &fc, n * s).unwrap();
+        let b = csr_from_pairs(&br, &bc, n * s).unwrap();
+        ((f.ptr, f.cols), (b.ptr, b.cols))
+    }
+
+    type Csr2 = (Vec<i64>, Vec<i64>);
+
+    /// Brute force in f64: `t = x W_0^T + sum_r A_r x W_r^T` with `W_s = w[s]` (`[d_out, d_in]`),
+    /// and for a gradient `g`, `dx = g W_0 + sum_r A_r^T g W_r` and `dW_s = (A_s^T g)^T x`.
+    fn reference(
+        rel: &[Vec<(i64, i64)>],
+        x: &[f64],
+        w: &[f64],
+        g: &[f64],
+        (n, d_in, d_out): (usize, usize, usize),
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let s = rel.len() + 1;
+        let mut t = vec![0.0; n * d_out];
+        let mut dx = vec![0.0; n * d_in];
+        let mut dw = vec![0.0; s * d_out * d_in];
+        let identity: Vec<(i64, i64)> = (0..n as i64).map(|u| (u, u)).collect();
+        for (slot, edges) in std::iter::once(&identity).chain(rel).enumerate() {
+            let ws = &w[slot * d_out * d_in..][..d_out * d_in];
+            for &(src, tgt) in edges {
+                let (src, tgt) = (src as usize, tgt as usize);
+                for o in 0..d_out {
+                    for i in 0..d_in {
+                        let wv = ws[o * d_in + i];
+                        t[tgt * d_out + o] += wv * x[src * d_in + i];
+                        dx[src * d_in + i] += wv * g[tgt * d_out + o];
+                        dw[(slot * d_out + o) * d_in + i] += g[tgt * d_out + o] * x[src * d_in + i];
+                    }
+                }
+            }
+        }
+        (t, dx, dw)
+    }
+
+    #[test]
+    fn forward_and_backward_equal_the_brute_force_for_any_thread_count() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        // A graph spanning three chunks (the last one partial) of several blocks each (1,024
+        // nodes forward and 819 backward at these widths), and a tiny one.
+        for (n, slots, d_in, d_out) in [(2 * CHUNK_ROWS + 37, 4, 16, 20), (7, 3, 4, 2)] {
+            let op = Stacked {
+                ptr: &[],
+                cols: &[],
+                nodes: n,
+                slots,
+            };
+            assert!(op.block_rows::<f64>(d_in) < CHUNK_ROWS || n < CHUNK_ROWS);
+            assert!(op.block_rows::<f64>(d_out) < CHUNK_ROWS || n < CHUNK_ROWS);
+            let rel = relations(&mut rng, n, slots, 3 * n);
+            let ((fp, fc), (bp, bc)) = patterns(&rel, n);
+            let x: Vec<f64> = (0..n * d_in).map(|_| rng.value()).collect();
+            let w: Vec<f64> = (0..slots * d_out * d_in).map(|_| rng.value()).collect();
+            let g: Vec<f64> = (0..n * d_out).map(|_| rng.value()).collect();
+            let (t_ref, dx_ref, dw_ref) = reference(&rel, &x, &w, &g, (n, d_in, d_out));
+            // w_t: [S * d_in, d_out], block s the transpose of W_s.
+            let mut w_t = vec![0.0; slots * d_in * d_out];
+            for s in 0..slots {
+                for o in 0..d_out {
+                    for i in 0..d_in {
+                        w_t[(s * d_in + i) * d_out + o] = w[(s * d_out + o) * d_in + i];
+                    }
+                }
+            }
+            let fwd = Stacked {
+                ptr: &fp,
+                cols: &fc,
+                nodes: n,
+                slots,
+            };
+            let bwd = Stacked {
+                ptr: &bp,
+                cols: &bc,
+                nodes: n,
+                slots,
+            };
+            let mut first: Option<(Vec<f64>, Vec<f64>, Vec<f64>)> = None;
+            for threads in [1, 2, 3, 8] {
+                let mut t = vec![f64::NAN; n * d_out];
+                forward(fwd, &x, &w_t, d_out, &mut t, threads).unwrap();
+                let mut gx = vec![f64::NAN; n * d_in];
+                let mut gw_t = vec![f64::NAN; d_in * slots * d_out];
+                backward(bwd, &g, &x, &w, Some(&mut gx), Some(&mut gw_t), threads).unwrap();
+                for (a, b) in t.iter().zip(&t_ref).chain(gx.iter().zip(&dx_ref)) {
+                    assert!((a - b).abs() < 1e-9, "{a} vs {b} on {threads} threads");
+                }
+                for s in 0..slots {
+                    for o in 0..d_out {
+                        for i in 0..d_in {
+                            let got = gw_t[i * slots * d_out + s * d_out + o];
+                            let want = dw_ref[(s * d_out + o) * d_in + i];
+                            assert!((got - want).abs() < 1e-9, "dW {got} vs {want}");
+                        }
+                    }
+                }
+                match &first {
+                    None => first = Some((t, gx, gw_t)),
+                    Some(f) => assert!(*f == (t, gx, gw_t), "{threads} threads differ from 1"),
+                }
+            }
+            // Only the weight gradient, or only the input gradient: the same values.
+            let (_, gx1, gw1) = first.unwrap();
+            let mut gw_only = vec![0.0; gw1.len()];
+            backward(bwd, &g, &x, &w, None, Some(&mut gw_only), 2).unwrap();
+            assert_eq!(gw_only, gw1);
+            let mut gx_only = vec![0.0; gx1.len()];
+            backward(bwd, &g, &x, &w, Some(&mut gx_only), None, 2).unwrap();
+            assert_eq!(gx_only, gx1);
+        }
+    }
+
+    #[test]
+    fn bad_shapes_and_indices_name_the_argument() {
+        let (ptr, cols) = (vec![0i64, 1, 2], vec![0i64, 1]);
+        let op = Stacked {
+            ptr: &ptr,
+            cols: &cols,
+            nodes: 2,
+            slots: 1,
+        };
+        let x = [1.0f32, 2.0];
+        let mut out = [0.0f32; 2];
+        let err = |r: Result<()>| r.unwrap_err().to_string();
+        assert!(err(forward(op, &x, &[1.0; 3], 1, &mut out, 1)).contains("w_t"));
+        assert!(err(forward(op, &x, &[1.0], 1, &mut [0.0; 3], 1)).contains("out"));
+        assert!(err(forward(op, &x[..1], &[1.0], 1, &mut out, 1)).contains("x"));
+        let bad = [0i64, 2];
+        let op_bad = Stacked { cols: &bad, ..op };
+        assert!(err(forward(op_bad, &x, &[1.0], 1, &mut out, 1)).contains("cols"));
+        let op_slots = Stacked { slots: 2, ..op };
+        assert!(err(forward(op_slots, &x, &[1.0; 2], 1, &mut out, 1)).contains("ptr"));
+        let mut gx = [0.0f32; 3];
+        assert!(err(backward(op, &x, &x, &[1.0], Some(&mut gx), None, 1)).contains("gx"));
+        let mut gw = [0.0f32; 2];
+        assert!(err(backward(op, &x, &x, &[1.0], None, Some(&mut gw), 1)).contains("gw_t"));
+    }
+}
