@@ -161,8 +161,11 @@ class LaneConvBlock(nn.Module):
                 names = [self.relation_names[r] for r in graph.used]
                 w = torch.cat([ctr.weight] + [rel[n].weight for n in names])
                 t = stacked_product(x, w, graph, form)
-                y = torch.relu(_row_norm(norm1, t))
+                # In place where autograd allows it (a layer norm keeps its input, not its
+                # output): two fewer [N, d] arrays written and read per layer.
+                y = torch.relu_(_row_norm(norm1, t))
                 y = _row_norm(norm2, out(y))
+                x = torch.relu_(y.add_(x))
             else:
                 t = ctr(x)
                 for name, e in zip(self.relation_names, edge_list):
@@ -170,7 +173,7 @@ class LaneConvBlock(nn.Module):
                         t = t.index_add(0, e[1], rel[name](x[e[0]]))
                 y = torch.relu(_norm(norm1, t))
                 y = _norm(norm2, out(y))
-            x = torch.relu(y + x)
+                x = torch.relu(y + x)
         return x
 
 
