@@ -225,9 +225,14 @@ class FusionModule(nn.Module):
             self.att, self.self_proj, self.norm1, self.out, self.norm2
         ):
             a = att((x_src, x_dst), edge_index, edge_attr)
-            h = torch.relu(_norm(norm1, self_proj(x_dst) + a, self.impl))
-            h = _norm(norm2, out(h), self.impl)
-            x_dst = torch.relu(h + x_dst)
+            if self.impl == "plain":
+                h = torch.relu(_norm(norm1, self_proj(x_dst) + a))
+                h = _norm(norm2, out(h))
+                x_dst = torch.relu(h + x_dst)
+            else:  # the same values, in place where autograd allows it (as in LaneConvBlock)
+                h = torch.relu_(_norm(norm1, self_proj(x_dst).add_(a), self.impl))
+                h = _norm(norm2, out(h), self.impl)
+                x_dst = torch.relu_(h.add_(x_dst))
         return x_dst
 
 
