@@ -24,6 +24,17 @@ fn require_c_order(py: Python<'_>, name: &str, c_contiguous: bool) -> PyResult<(
     }
 }
 
+/// The slices of a CSR pattern's `ptr` and `cols`, each checked C-contiguous.
+fn csr_slices<'a>(
+    py: Python<'_>,
+    ptr: &'a PyReadonlyArray1<'_, i64>,
+    cols: &'a PyReadonlyArray1<'_, i64>,
+) -> PyResult<(&'a [i64], &'a [i64])> {
+    require_c_order(py, "ptr", ptr.is_c_contiguous())?;
+    require_c_order(py, "cols", cols.is_c_contiguous())?;
+    Ok((slice_of(ptr.as_slice()), slice_of(cols.as_slice())))
+}
+
 /// The data of an array checked by [`require_c_order`].
 fn slice_of<T: Element>(a: Result<&[T], numpy::AsSliceError>) -> &[T] {
     a.expect("a C-contiguous array has a slice")
@@ -69,9 +80,7 @@ pub(crate) fn csr_sum_rows(
     threads: usize,
 ) -> PyResult<()> {
     guard(|| {
-        require_c_order(py, "ptr", ptr.is_c_contiguous())?;
-        require_c_order(py, "cols", cols.is_c_contiguous())?;
-        let (ptr, cols) = (slice_of(ptr.as_slice()), slice_of(cols.as_slice()));
+        let (ptr, cols) = csr_slices(py, &ptr, &cols)?;
         if let (Ok(x), Ok(out)) = (x.extract(), out.extract()) {
             return sum_rows_typed::<f32>(py, ptr, cols, x, out, threads);
         }
@@ -183,9 +192,8 @@ pub(crate) fn lane_conv_forward(
     threads: usize,
 ) -> PyResult<()> {
     guard(|| {
-        require_c_order(py, "ptr", ptr.is_c_contiguous())?;
-        require_c_order(py, "cols", cols.is_c_contiguous())?;
-        let op = (slice_of(ptr.as_slice()), slice_of(cols.as_slice()), slots);
+        let (ptr, cols) = csr_slices(py, &ptr, &cols)?;
+        let op = (ptr, cols, slots);
         if let (Some(x), Some(w), Ok(o)) = (array2(x), array2(w_t), out.extract()) {
             return lane_conv_forward_typed::<f32>(py, op, x, w, o, threads);
         }
@@ -221,9 +229,8 @@ pub(crate) fn lane_conv_backward(
     threads: usize,
 ) -> PyResult<()> {
     guard(|| {
-        require_c_order(py, "ptr", ptr.is_c_contiguous())?;
-        require_c_order(py, "cols", cols.is_c_contiguous())?;
-        let op = (slice_of(ptr.as_slice()), slice_of(cols.as_slice()), slots);
+        let (ptr, cols) = csr_slices(py, &ptr, &cols)?;
+        let op = (ptr, cols, slots);
         if array2::<f32>(grad).is_some() {
             return lane_conv_backward_typed::<f32>(py, op, (grad, x, w), gx, gw_t, threads);
         }

@@ -132,6 +132,17 @@ def _check(x: Tensor, w: Tensor, graph: LaneGraph) -> None:
         )
 
 
+def _backward_buffers(
+    ctx: Any, grad: Tensor
+) -> Tuple[Tensor, Tensor, LaneGraph, Tensor, Optional[Tensor], Optional[Tensor]]:
+    """What a backward reads (``x``, ``w``, the graph, ``grad`` contiguous) and the gradients it
+    writes: ``gx`` [N, d_in] and ``gw_t`` [d_in, S * d_out] (zeros), each only if needed."""
+    x, w = ctx.saved_tensors
+    gx = x.new_empty(x.shape) if ctx.needs_input_grad[0] else None
+    gw_t = w.new_zeros(w.shape[1], w.shape[0]) if ctx.needs_input_grad[1] else None
+    return x, w, ctx.graph, grad.contiguous(), gx, gw_t
+
+
 class _NativeProduct(torch.autograd.Function):
     """The native fused kernel, forward and backward (GIL released, torch's thread count)."""
 
@@ -153,12 +164,8 @@ class _NativeProduct(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx: Any, grad: Tensor) -> Tuple[Optional[Tensor], Optional[Tensor], None]:
-        x, w = ctx.saved_tensors
-        graph: LaneGraph = ctx.graph
+        x, w, graph, grad, gx, gw_t = _backward_buffers(ctx, grad)
         s = graph.slots
-        grad = grad.contiguous()
-        gx = x.new_empty(x.shape) if ctx.needs_input_grad[0] else None
-        gw_t = w.new_empty(w.shape[1], w.shape[0]) if ctx.needs_input_grad[1] else None
         ptr, cols = graph.backward_csr
         _native.lane_conv_backward(
             ptr.numpy(),
@@ -195,13 +202,9 @@ class _TorchProduct(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx: Any, grad: Tensor) -> Tuple[Optional[Tensor], Optional[Tensor], None]:
-        x, w = ctx.saved_tensors
-        graph: LaneGraph = ctx.graph
+        x, w, graph, grad, gx, gw_t = _backward_buffers(ctx, grad)
         s, d_out = graph.slots, w.shape[0] // graph.slots
         _, bwd = graph.blocks(grad.dtype, d_out)
-        grad = grad.contiguous()
-        gx = x.new_empty(x.shape) if ctx.needs_input_grad[0] else None
-        gw_t = w.new_zeros(w.shape[1], w.shape[0]) if ctx.needs_input_grad[1] else None
         for first, end, op in bwd:
             p = torch.sparse.mm(op, grad).view(end - first, s * d_out)
             if gx is not None:
