@@ -137,7 +137,8 @@ fn over_chunks<T: Send>(
 
 /// The forward product: `out[u] = sum_s (A_s x)[u] @ w_t[s * d_in..][..d_in]`, for `x`
 /// `[nodes, d_in]`, the stacked transposed weights `w_t` `[slots * d_in, d_out]` and `out`
-/// `[nodes, d_out]`, all row-major, on `threads` (>= 1) threads. Every shape and index is
+/// `[nodes, d_out]`, all row-major, on `threads` threads (0 is taken as 1; at most one per chunk
+/// of [`CHUNK_ROWS`] nodes). Every shape and index is
 /// checked ([`Error::InvalidArgument`] naming the argument).
 pub fn forward<T: Real>(
     op: Stacked<'_>,
@@ -480,6 +481,8 @@ mod tests {
         let bad = [0i64, 2];
         let op_bad = Stacked { cols: &bad, ..op };
         assert!(err(forward(op_bad, &x, &[1.0], 1, &mut out, 1)).contains("cols"));
+        let op_none = Stacked { slots: 0, ..op };
+        assert!(err(forward(op_none, &x, &[1.0], 1, &mut out, 1)).contains("slots"));
         let op_slots = Stacked { slots: 2, ..op };
         assert!(err(forward(op_slots, &x, &[1.0; 2], 1, &mut out, 1)).contains("ptr"));
         let mut gx = [0.0f32; 3];

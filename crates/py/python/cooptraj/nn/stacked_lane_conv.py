@@ -83,13 +83,12 @@ class LaneGraph:
         csr = _csr_native if device.type == "cpu" else _csr_torch
         self.forward_csr = csr(tgt, others, n * s)
         self.backward_csr = csr(src, targets, n * s)
-        self._blocks: Dict[Tuple[torch.dtype, int, str], Tuple[List[_Block], List[_Block]]] = {}
+        self._blocks: Dict[Tuple[torch.dtype, int], Tuple[List[_Block], List[_Block]]] = {}
 
     def blocks(self, dtype: torch.dtype, d: int) -> Tuple[List[_Block], List[_Block]]:
         """The torch form's forward and backward operators, cut into blocks of whole nodes of
         ``_BLOCK_BYTES`` of aggregate at width ``d`` (built on first use)."""
-        ptr = self.forward_csr[0]
-        key = (dtype, d, str(ptr.device))
+        key = (dtype, d)
         if key not in self._blocks:
             item = torch.empty((), dtype=dtype).element_size()
             rows = max(16, _BLOCK_BYTES // (self.slots * d * item))
