@@ -9,10 +9,11 @@
 //! `v * S + s` holds the targets `u` of `v`'s edges in slot `s`): with `P = A^T g`,
 //! `dL/dx = P @ W` and `dL/dW_t = x^T P`.
 //!
-//! Work is split into chunks of [`CHUNK_ROWS`] nodes, whatever the thread count: each chunk is one
-//! thread's, its blocks run in order with single-threaded matmuls, and the weight gradient is the
-//! sum of one partial per chunk, added in chunk order. So the results are the same bit for bit
-//! for any `threads`.
+//! Work is split into equal chunks of nodes whose number depends on the node count only
+//! ([`chunk_rows`]), whatever the thread count: each thread takes a contiguous run of chunks, a
+//! chunk's blocks run in order with single-threaded matmuls, and the weight gradient is the sum of
+//! one partial per chunk, added in chunk order. So the results are the same bit for bit for any
+//! `threads`.
 
 use faer::linalg::matmul::matmul;
 use faer::traits::ComplexField;
@@ -27,8 +28,23 @@ pub const BLOCK_BYTES: usize = 512 << 10;
 /// The fewest nodes of a block: wide rows (d = 256) still get blocks of 256 nodes, so that each
 /// block's matmul reads the stacked weights once for enough rows to stay compute-bound.
 pub const MIN_BLOCK_ROWS: usize = 256;
-/// Nodes per chunk: the unit of a thread's work and of the weight gradient's partial sums.
-pub const CHUNK_ROWS: usize = 4096;
+/// The fewest nodes of a chunk (the unit of a thread's work and of the weight gradient's partial
+/// sums) when a product has several.
+pub const MIN_CHUNK_ROWS: usize = 1024;
+/// The most chunks of one product: this bounds the threads one product uses and the memory of the
+/// weight gradient's partials (`MAX_CHUNKS * d_in * slots * d_out` values).
+pub const MAX_CHUNKS: usize = 16;
+
+/// Nodes per chunk for a product over `nodes` nodes (at least 1): the nodes split into a power of
+/// two of equal chunks (the last one shorter by the rounding), as many as [`MIN_CHUNK_ROWS`]
+/// allows and at most [`MAX_CHUNKS`]. A power of two, so that 2, 4 or 8 threads get the same
+/// number of chunks each; a function of `nodes` alone, so that the sums do not depend on the
+/// thread count.
+pub fn chunk_rows(nodes: usize) -> usize {
+    let most = (nodes / MIN_CHUNK_ROWS).clamp(1, MAX_CHUNKS);
+    let chunks = 1usize << most.ilog2();
+    nodes.div_ceil(chunks).max(1)
+}
 
 /// A real scalar the kernels run on: `f32` or `f64`.
 pub trait Real: ComplexField + Copy + Default + std::ops::AddAssign + Send + Sync {
@@ -73,10 +89,12 @@ impl Stacked<'_> {
         check_pattern(self.ptr, self.cols, rows, self.nodes)
     }
 
-    /// Nodes per block for rows of `width` values of `T`.
+    /// Nodes per block for rows of `width` values of `T`, at most a chunk's.
     fn block_rows<T>(&self, width: usize) -> usize {
         let row_bytes = self.slots * width * std::mem::size_of::<T>();
-        (BLOCK_BYTES / row_bytes.max(1)).clamp(MIN_BLOCK_ROWS, CHUNK_ROWS)
+        (BLOCK_BYTES / row_bytes.max(1))
+            .max(MIN_BLOCK_ROWS)
+            .min(chunk_rows(self.nodes))
     }
 
     /// `z = ` the aggregate of nodes `first..first + z.len() / (slots * width)`: per row, the
@@ -106,39 +124,42 @@ fn check_len(name: &'static str, a: usize, rows: usize, cols: usize) -> Result<(
     }
 }
 
-/// Runs `work(first_chunk, end_chunk, out_part)` on up to `threads` threads over the chunks of
-/// `nodes` nodes, each thread a contiguous range of chunks and the matching rows of `out`
-/// (`row_width` values per node).
-fn over_chunks<T: Send>(
-    nodes: usize,
+/// Runs `work(scratch, chunk, item)` once for every `(chunk, item)` of `items` on up to `threads`
+/// threads, the calling thread one of them, each thread taking the next chunk not yet taken; a
+/// thread's `scratch` comes from `scratch()` and serves all its chunks. A thread slowed by others
+/// (torch's OpenMP workers spin on a core for a while after each parallel region) takes fewer
+/// chunks. Which thread computes a chunk does not change its result.
+fn each_chunk<I: Send, S>(
+    items: Vec<(usize, I)>,
     threads: usize,
-    out: &mut [T],
-    row_width: usize,
-    work: impl Fn(usize, usize, &mut [T]) + Sync,
+    scratch: impl Fn() -> S + Sync,
+    work: impl Fn(&mut S, usize, I) + Sync,
 ) {
-    let chunks = nodes.div_ceil(CHUNK_ROWS);
-    let parts = threads.clamp(1, chunks.max(1));
-    let per_part = chunks.div_ceil(parts).max(1);
-    if parts == 1 {
-        work(0, chunks, out);
-        return;
-    }
-    std::thread::scope(|s| {
-        for (p, part) in out
-            .chunks_mut(per_part * CHUNK_ROWS * row_width)
-            .enumerate()
-        {
-            let work = &work;
-            let first = p * per_part;
-            s.spawn(move || work(first, (first + per_part).min(chunks), part));
+    let workers = threads.clamp(1, items.len().max(1));
+    let queue = std::sync::Mutex::new(items.into_iter());
+    let drain = || {
+        let mut buf = scratch();
+        loop {
+            // A poisoned lock still holds a valid iterator: take it back rather than panic.
+            let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+            match next {
+                Some((c, item)) => work(&mut buf, c, item),
+                None => break,
+            }
         }
+    };
+    std::thread::scope(|s| {
+        for _ in 1..workers {
+            s.spawn(drain);
+        }
+        drain();
     });
 }
 
 /// The forward product: `out[u] = sum_s (A_s x)[u] @ w_t[s * d_in..][..d_in]`, for `x`
 /// `[nodes, d_in]`, the stacked transposed weights `w_t` `[slots * d_in, d_out]` and `out`
-/// `[nodes, d_out]`, all row-major, on `threads` threads (0 is taken as 1; at most one per chunk
-/// of [`CHUNK_ROWS`] nodes). Every shape and index is
+/// `[nodes, d_out]`, all row-major, on `threads` threads (0 is taken as 1; at most one per chunk,
+/// [`chunk_rows`]). Every shape and index is
 /// checked ([`Error::InvalidArgument`] naming the argument).
 pub fn forward<T: Real>(
     op: Stacked<'_>,
@@ -165,10 +186,12 @@ pub fn forward<T: Real>(
     check_len("out", out.len(), n, d_out)?;
     let w_t = MatRef::from_row_major_slice(w_t, k, d_out);
     let block = op.block_rows::<T>(d_in);
-    over_chunks(n, threads, out, d_out, |c0, c1, part| {
-        let mut z = vec![T::default(); block * k];
-        let first_node = c0 * CHUNK_ROWS;
-        let end_node = (c1 * CHUNK_ROWS).min(n);
+    let chunk = chunk_rows(n);
+    let items: Vec<_> = out.chunks_mut(chunk * d_out).enumerate().collect();
+    let scratch = || vec![T::default(); block * k];
+    each_chunk(items, threads, scratch, |z, c, part| {
+        let first_node = c * chunk;
+        let end_node = (first_node + chunk).min(n);
         for first in (first_node..end_node).step_by(block) {
             let rows = block.min(end_node - first);
             let z = &mut z[..rows * k];
@@ -220,24 +243,44 @@ pub fn backward<T: Real>(
         check_len("gw_t", g.len(), d_in, k)?;
     }
     let want_w = gw_t.is_some();
-    let chunks = n.div_ceil(CHUNK_ROWS);
+    let chunk = chunk_rows(n);
+    let chunks = n.div_ceil(chunk);
     let wk = if want_w { d_in * k } else { 0 };
     // One partial weight gradient per chunk, summed in chunk order below.
     let mut partials = vec![T::default(); chunks * wk];
     let block = op_t.block_rows::<T>(d_out);
     let w = MatRef::from_row_major_slice(w, k, d_in);
-    // Chunks `c0..c1`, their rows of `gx` and their partials.
-    let run = |c0: usize, c1: usize, mut gx_part: Option<&mut [T]>, gw_part: &mut [T]| {
-        let mut buf = vec![T::default(); block * k];
-        for c in c0..c1 {
-            let end_node = ((c + 1) * CHUNK_ROWS).min(n);
-            for first in (c * CHUNK_ROWS..end_node).step_by(block) {
+    // Per chunk: its rows of `gx` (if asked for) and its partial.
+    let gx_parts: Vec<Option<&mut [T]>> = match gx {
+        Some(g) => g.chunks_mut(chunk * d_in).map(Some).collect(),
+        None => (0..chunks).map(|_| None).collect(),
+    };
+    let gw_parts = partials
+        .chunks_mut(wk.max(1))
+        .map(Some)
+        .chain(std::iter::repeat_with(|| None));
+    let items: Vec<_> = gx_parts.into_iter().zip(gw_parts).enumerate().collect();
+    // A thread's aggregate block and, for the weight gradient, its block of `x` transposed,
+    // `[d_in, rows]` row-major: faer multiplies a row-major left operand faster here than the
+    // transposed view of `x` (BENCHMARKS.md).
+    let scratch = || {
+        let xt = vec![T::default(); if want_w { block * d_in } else { 0 }];
+        (vec![T::default(); block * k], xt)
+    };
+    each_chunk(
+        items,
+        threads,
+        scratch,
+        |(buf, xt), c, (mut gx_part, mut gw_part)| {
+            let first_node = c * chunk;
+            let end_node = (first_node + chunk).min(n);
+            for first in (first_node..end_node).step_by(block) {
                 let rows = block.min(end_node - first);
                 let p = &mut buf[..rows * k];
                 op_t.aggregate(grad, d_out, first, p);
                 let p = MatRef::from_row_major_slice(p, rows, k);
                 if let Some(g) = gx_part.as_deref_mut() {
-                    let dst = &mut g[(first - c0 * CHUNK_ROWS) * d_in..][..rows * d_in];
+                    let dst = &mut g[(first - first_node) * d_in..][..rows * d_in];
                     matmul(
                         MatMut::from_row_major_slice_mut(dst, rows, d_in),
                         Accum::Replace,
@@ -247,46 +290,28 @@ pub fn backward<T: Real>(
                         Par::Seq,
                     );
                 }
-                if want_w {
-                    let xb = &x[first * d_in..][..rows * d_in];
+                if let Some(gw) = gw_part.as_deref_mut() {
+                    let xt = &mut xt[..rows * d_in];
+                    for (r, row) in x[first * d_in..][..rows * d_in]
+                        .chunks_exact(d_in)
+                        .enumerate()
+                    {
+                        for (i, &v) in row.iter().enumerate() {
+                            xt[i * rows + r] = v;
+                        }
+                    }
                     matmul(
-                        MatMut::from_row_major_slice_mut(
-                            &mut gw_part[(c - c0) * wk..][..wk],
-                            d_in,
-                            k,
-                        ),
+                        MatMut::from_row_major_slice_mut(gw, d_in, k),
                         Accum::Add,
-                        MatRef::from_row_major_slice(xb, rows, d_in).transpose(),
+                        MatRef::from_row_major_slice(xt, d_in, rows),
                         p,
                         T::ONE,
                         Par::Seq,
                     );
                 }
             }
-        }
-    };
-    let parts = threads.clamp(1, chunks);
-    let per_part = chunks.div_ceil(parts);
-    if parts == 1 {
-        run(0, chunks, gx, &mut partials);
-    } else {
-        std::thread::scope(|s| {
-            let (mut gx_rest, mut gw_rest) = (gx, partials.as_mut_slice());
-            for c0 in (0..chunks).step_by(per_part) {
-                let c1 = (c0 + per_part).min(chunks);
-                let rows = (c1 * CHUNK_ROWS).min(n) - c0 * CHUNK_ROWS;
-                let gx_part = gx_rest.take().map(|g| {
-                    let (part, rest) = g.split_at_mut(rows * d_in);
-                    gx_rest = Some(rest);
-                    part
-                });
-                let (gw_part, rest) = std::mem::take(&mut gw_rest).split_at_mut((c1 - c0) * wk);
-                gw_rest = rest;
-                let run = &run;
-                s.spawn(move || run(c0, c1, gx_part, gw_part));
-            }
-        });
-    }
+        },
+    );
     if let Some(g) = gw_t {
         g.fill(T::default());
         for part in partials.chunks_exact(wk) {
@@ -390,17 +415,21 @@ mod tests {
     #[test]
     fn forward_and_backward_equal_the_brute_force_for_any_thread_count() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-        // A graph spanning three chunks (the last one partial) of several blocks each (1,024
-        // nodes forward and 819 backward at these widths), and a tiny one.
-        for (n, slots, d_in, d_out) in [(2 * CHUNK_ROWS + 37, 4, 16, 20), (7, 3, 4, 2)] {
+        // A graph of four chunks of 1,034 nodes (the last 1,031), each of two blocks (1,024
+        // nodes and the rest, forward; 819 and the rest, backward, at these widths), and a tiny
+        // one.
+        for (n, slots, d_in, d_out) in [(4 * MIN_CHUNK_ROWS + 37, 4, 16, 20), (7, 3, 4, 2)] {
             let op = Stacked {
                 ptr: &[],
                 cols: &[],
                 nodes: n,
                 slots,
             };
-            assert!(op.block_rows::<f64>(d_in) < CHUNK_ROWS || n < CHUNK_ROWS);
-            assert!(op.block_rows::<f64>(d_out) < CHUNK_ROWS || n < CHUNK_ROWS);
+            if n > MIN_CHUNK_ROWS {
+                assert_eq!(chunk_rows(n), 1034);
+                assert_eq!(op.block_rows::<f64>(d_in), 1024);
+                assert_eq!(op.block_rows::<f64>(d_out), 819);
+            }
             let rel = relations(&mut rng, n, slots, 3 * n);
             let ((fp, fc), (bp, bc)) = patterns(&rel, n);
             let x: Vec<f64> = (0..n * d_in).map(|_| rng.value()).collect();
@@ -460,6 +489,33 @@ mod tests {
             let mut gx_only = vec![0.0; gx1.len()];
             backward(bwd, &g, &x, &w, Some(&mut gx_only), None, 2).unwrap();
             assert_eq!(gx_only, gx1);
+        }
+    }
+
+    #[test]
+    fn chunks_are_a_power_of_two_of_equal_size() {
+        // (nodes, rows per chunk): one chunk below 2 * MIN_CHUNK_ROWS, then 2, 4, 8, 16 chunks.
+        for (nodes, rows) in [
+            (0, 1),
+            (1, 1),
+            (2047, 2047),
+            (2048, 1024),
+            (12_000, 1500),
+            (48_393, 3025),
+            (1 << 20, 1 << 16),
+        ] {
+            assert_eq!(chunk_rows(nodes), rows, "{nodes} nodes");
+        }
+        // Every chunk is full but the last, and their number is a power of two.
+        for nodes in [1usize, 1000, 3000, 5000, 9999, 16_385, 100_001] {
+            let rows = chunk_rows(nodes);
+            let chunks = nodes.div_ceil(rows);
+            assert!(
+                chunks.is_power_of_two() && chunks <= MAX_CHUNKS,
+                "{nodes}: {chunks}"
+            );
+            assert!(chunks == 1 || rows >= MIN_CHUNK_ROWS);
+            assert!(nodes > (chunks - 1) * rows);
         }
     }
 

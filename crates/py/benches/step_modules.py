@@ -1,9 +1,10 @@
-"""Where one training step of the fast form goes, module by module: forward and backward
+"""Where one training step goes (the fast form unless ``--impl`` says otherwise), module by module: forward and backward
 milliseconds of each top-level module of ``CoopTrajNet`` (forward hooks and full backward hooks,
 wall clock), the whole forward, backward and ``Adam.step``; the last of ``--reps`` steps on one
 batch of synthetic scenes.
 
     python crates/py/benches/step_modules.py [--preset small] [--batch-size 64] [--reps 3]
+        [--impl fast|fast-torch|plain]
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any, Dict
 import cooptraj
 import torch
 from cooptraj.nn import CoopTrajNet, config_from_preset
+from cooptraj.nn.layers import IMPLS, set_impl
 from cooptraj.train.loss import trajectory_loss
 
 
@@ -25,10 +27,12 @@ def main() -> None:
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--impl", default="fast", choices=IMPLS)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     model = CoopTrajNet(config_from_preset(args.preset))
+    set_impl(model, args.impl)
     ds = cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
     batch = cooptraj.to_torch(ds.batch(list(range(args.batch_size))))
     fwd: Dict[str, float] = collections.defaultdict(float)
@@ -67,7 +71,7 @@ def main() -> None:
         opt.zero_grad()
         t_opt = time.perf_counter() - t
     print(
-        f"{args.preset}, batch {args.batch_size}, {args.threads} threads: forward {t_fwd:.3f} s, "
+        f"{args.preset} ({args.impl}), batch {args.batch_size}, {args.threads} threads: forward {t_fwd:.3f} s, "
         f"backward {t_bwd:.3f} s, Adam {t_opt:.3f} s"
     )
     print("| module | forward ms | backward ms |")
