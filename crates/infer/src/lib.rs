@@ -48,6 +48,7 @@ pub mod error;
 pub mod export;
 pub mod fusion;
 pub mod lane_conv;
+pub mod lane_conv_layer;
 mod lane_plan;
 pub mod metrics;
 pub mod model;

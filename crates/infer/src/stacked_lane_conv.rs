@@ -47,17 +47,54 @@ pub fn chunk_rows(nodes: usize) -> usize {
 }
 
 /// A real scalar the kernels run on: `f32` or `f64`.
-pub trait Real: ComplexField + Copy + Default + std::ops::AddAssign + Send + Sync {
+pub trait Real:
+    ComplexField
+    + Copy
+    + Default
+    + PartialOrd
+    + std::ops::AddAssign
+    + std::ops::MulAssign
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + Send
+    + Sync
+{
     /// 1.
     const ONE: Self;
+    /// `n` as this type.
+    fn of_count(n: usize) -> Self;
+    /// `1 / sqrt(self)`.
+    fn inv_sqrt(self) -> Self;
+    /// Neither NaN nor infinite.
+    fn finite(self) -> bool;
 }
 
 impl Real for f32 {
     const ONE: Self = 1.0;
+    fn of_count(n: usize) -> Self {
+        n as f32
+    }
+    fn inv_sqrt(self) -> Self {
+        1.0 / self.sqrt()
+    }
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
 }
 
 impl Real for f64 {
     const ONE: Self = 1.0;
+    fn of_count(n: usize) -> Self {
+        n as f64
+    }
+    fn inv_sqrt(self) -> Self {
+        1.0 / self.sqrt()
+    }
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
 }
 
 /// A stacked 0/1 operator over `nodes` nodes and `slots` slots: row `u * slots + s`, columns
@@ -90,7 +127,7 @@ impl Stacked<'_> {
     }
 
     /// Nodes per block for rows of `width` values of `T`, at most a chunk's.
-    fn block_rows<T>(&self, width: usize) -> usize {
+    pub(crate) fn block_rows<T>(&self, width: usize) -> usize {
         let row_bytes = self.slots * width * std::mem::size_of::<T>();
         (BLOCK_BYTES / row_bytes.max(1))
             .max(MIN_BLOCK_ROWS)
@@ -99,7 +136,7 @@ impl Stacked<'_> {
 
     /// `z = ` the aggregate of nodes `first..first + z.len() / (slots * width)`: per row, the
     /// sum of the `x` rows its columns name, in column order (zero without columns).
-    fn aggregate<T: Real>(&self, x: &[T], width: usize, first: usize, z: &mut [T]) {
+    pub(crate) fn aggregate<T: Real>(&self, x: &[T], width: usize, first: usize, z: &mut [T]) {
         let row0 = first * self.slots;
         for (i, out) in z.chunks_exact_mut(width).enumerate() {
             let (a, b) = (self.ptr[row0 + i] as usize, self.ptr[row0 + i + 1] as usize);
@@ -113,8 +150,34 @@ impl Stacked<'_> {
     }
 }
 
+impl Stacked<'_> {
+    /// `dst = ` (the aggregate of the `dst.len() / d_out` nodes from `first`) `@ w_t`, through the
+    /// scratch `z` (at least `rows * slots * d_in` values); `w_t` is `[slots * d_in, d_out]`.
+    pub(crate) fn product_block<T: Real>(
+        &self,
+        x: &[T],
+        w_t: MatRef<'_, T>,
+        first: usize,
+        z: &mut [T],
+        dst: &mut [T],
+    ) {
+        let (k, d_out) = (w_t.nrows(), w_t.ncols());
+        let rows = dst.len() / d_out.max(1);
+        let z = &mut z[..rows * k];
+        self.aggregate(x, k / self.slots, first, z);
+        matmul(
+            MatMut::from_row_major_slice_mut(dst, rows, d_out),
+            Accum::Replace,
+            MatRef::from_row_major_slice(z, rows, k),
+            w_t,
+            T::ONE,
+            Par::Seq,
+        );
+    }
+}
+
 /// Checks that `a` holds `rows x cols` values; `name` names it in the error.
-fn check_len(name: &'static str, a: usize, rows: usize, cols: usize) -> Result<()> {
+pub(crate) fn check_len(name: &'static str, a: usize, rows: usize, cols: usize) -> Result<()> {
     match rows.checked_mul(cols) {
         Some(n) if n == a => Ok(()),
         _ => Err(Error::invalid(
@@ -129,7 +192,7 @@ fn check_len(name: &'static str, a: usize, rows: usize, cols: usize) -> Result<(
 /// thread's `scratch` comes from `scratch()` and serves all its chunks. A thread slowed by others
 /// (torch's OpenMP workers spin on a core for a while after each parallel region) takes fewer
 /// chunks. Which thread computes a chunk does not change its result.
-fn each_chunk<I: Send, S>(
+pub(crate) fn each_chunk<I: Send, S>(
     items: Vec<(usize, I)>,
     threads: usize,
     scratch: impl Fn() -> S + Sync,
@@ -194,17 +257,8 @@ pub fn forward<T: Real>(
         let end_node = (first_node + chunk).min(n);
         for first in (first_node..end_node).step_by(block) {
             let rows = block.min(end_node - first);
-            let z = &mut z[..rows * k];
-            op.aggregate(x, d_in, first, z);
             let dst = &mut part[(first - first_node) * d_out..][..rows * d_out];
-            matmul(
-                MatMut::from_row_major_slice_mut(dst, rows, d_out),
-                Accum::Replace,
-                MatRef::from_row_major_slice(z, rows, k),
-                w_t,
-                T::ONE,
-                Par::Seq,
-            );
+            op.product_block(x, w_t, first, z, dst);
         }
     });
     Ok(())
@@ -220,6 +274,19 @@ pub fn backward<T: Real>(
     x: &[T],
     w: &[T],
     gx: Option<&mut [T]>,
+    gw_t: Option<&mut [T]>,
+    threads: usize,
+) -> Result<()> {
+    backward_into(op_t, grad, x, w, (gx, Accum::Replace), gw_t, threads)
+}
+
+/// [`backward`], with `gx` overwritten (`Accum::Replace`) or added to (`Accum::Add`).
+pub(crate) fn backward_into<T: Real>(
+    op_t: Stacked<'_>,
+    grad: &[T],
+    x: &[T],
+    w: &[T],
+    (gx, gx_accum): (Option<&mut [T]>, Accum),
     gw_t: Option<&mut [T]>,
     threads: usize,
 ) -> Result<()> {
@@ -283,7 +350,7 @@ pub fn backward<T: Real>(
                     let dst = &mut g[(first - first_node) * d_in..][..rows * d_in];
                     matmul(
                         MatMut::from_row_major_slice_mut(dst, rows, d_in),
-                        Accum::Replace,
+                        gx_accum,
                         p,
                         w,
                         T::ONE,
@@ -324,28 +391,33 @@ pub fn backward<T: Real>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::csr::csr_from_pairs;
 
     /// A small deterministic generator (xorshift).
-    struct Rng(u64);
+    pub(crate) struct Rng(pub(crate) u64);
 
     impl Rng {
-        fn below(&mut self, m: u64) -> u64 {
+        pub(crate) fn below(&mut self, m: u64) -> u64 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
             self.0 % m
         }
 
-        fn value(&mut self) -> f64 {
+        pub(crate) fn value(&mut self) -> f64 {
             self.below(2001) as f64 / 1000.0 - 1.0
         }
     }
 
     /// Random relations over `n` nodes: per slot `s >= 1`, edges `(source, target)`.
-    fn relations(rng: &mut Rng, n: usize, slots: usize, edges: usize) -> Vec<Vec<(i64, i64)>> {
+    pub(crate) fn relations(
+        rng: &mut Rng,
+        n: usize,
+        slots: usize,
+        edges: usize,
+    ) -> Vec<Vec<(i64, i64)>> {
         (1..slots)
             .map(|_| {
                 (0..edges)
@@ -357,7 +429,7 @@ mod tests {
 
     /// The stacked forward pattern (row `u * S + s`, columns the sources) and its transpose
     /// (row `v * S + s`, columns the targets), slot 0 the identity.
-    fn patterns(rel: &[Vec<(i64, i64)>], n: usize) -> (Csr2, Csr2) {
+    pub(crate) fn patterns(rel: &[Vec<(i64, i64)>], n: usize) -> (Csr2, Csr2) {
         let s = rel.len() + 1;
         let (mut fr, mut fc, mut br, mut bc) = (vec![], vec![], vec![], vec![]);
         for u in 0..n as i64 {
@@ -379,11 +451,11 @@ mod tests {
         ((f.ptr, f.cols), (b.ptr, b.cols))
     }
 
-    type Csr2 = (Vec<i64>, Vec<i64>);
+    pub(crate) type Csr2 = (Vec<i64>, Vec<i64>);
 
     /// Brute force in f64: `t = x W_0^T + sum_r A_r x W_r^T` with `W_s = w[s]` (`[d_out, d_in]`),
     /// and for a gradient `g`, `dx = g W_0 + sum_r A_r^T g W_r` and `dW_s = (A_s^T g)^T x`.
-    fn reference(
+    pub(crate) fn reference(
         rel: &[Vec<(i64, i64)>],
         x: &[f64],
         w: &[f64],

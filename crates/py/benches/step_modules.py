@@ -1,7 +1,7 @@
-"""Where one training step goes (the fast form unless ``--impl`` says otherwise), module by module: forward and backward
-milliseconds of each top-level module of ``CoopTrajNet`` (forward hooks and full backward hooks,
-wall clock), the whole forward, backward and ``Adam.step``; the last of ``--reps`` steps on one
-batch of synthetic scenes.
+"""Where one training step goes (the fast form unless ``--impl`` says otherwise), module by
+module: forward and backward milliseconds of each top-level module of ``CoopTrajNet`` (forward
+hooks and full backward hooks, wall clock), the whole forward, backward and ``Adam.step``; the
+last of ``--reps`` steps on one batch of synthetic scenes.
 
     python crates/py/benches/step_modules.py [--preset small] [--batch-size 64] [--reps 3]
         [--impl fast|fast-torch|plain]
@@ -71,8 +71,8 @@ def main() -> None:
         opt.zero_grad()
         t_opt = time.perf_counter() - t
     print(
-        f"{args.preset} ({args.impl}), batch {args.batch_size}, {args.threads} threads: forward {t_fwd:.3f} s, "
-        f"backward {t_bwd:.3f} s, Adam {t_opt:.3f} s"
+        f"{args.preset} ({args.impl}), batch {args.batch_size}, {args.threads} threads: "
+        f"forward {t_fwd:.3f} s, backward {t_bwd:.3f} s, Adam {t_opt:.3f} s"
     )
     print("| module | forward ms | backward ms |")
     print("|---|---:|---:|")

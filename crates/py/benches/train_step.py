@@ -8,7 +8,10 @@ product, GroupNorm of rows as ``layer_norm``; ``fast-torch`` is the same with th
 LaneConv that CUDA runs) and the plain PyG reference (gather / product /
 ``index_add`` per relation, ``nn.GroupNorm``; ``set_impl(model, "plain")``) train side by side
 in the same process from the same initial weights, one step each in turn, so that both see the
-same load on the machine. Reported per variant: the median step time and samples/s; the share of
+same load on the machine. The timed steps run as in training: the heap keeps what a step frees
+(glibc's default), so the next step reuses it. The peak RSS comes from one more step per variant
+after the heap is returned to the system (``malloc_trim``) and the peak reset, so that it is
+that step's own. Reported per variant: the median step time and samples/s; the share of
 the step spent waiting for data, inline (``batch`` + ``to_torch`` in the step) and with
 ``dataset.loader`` (built ahead in a background thread: the time ``next()`` waits, steady state,
 i.e. without the first batch of each loader epoch, and with it); the peak RSS during the step.
@@ -172,7 +175,6 @@ def run_pair(
     start = time.perf_counter()
     for i in range(warmup + steps):
         for name, trainer in trainers.items():
-            _reset_peak_rss()
             t0 = time.perf_counter()
             batch, cold = fetch[name]()
             t1 = time.perf_counter()
@@ -183,10 +185,16 @@ def run_pair(
                 c.steps.append(t2 - t0)
                 c.waits.append(t1 - t0)
                 c.cold.append(cold)
-                c.rss.append(_peak_rss_gib())
                 c.loss.append(loss)
         if i >= warmup and time.perf_counter() - start > seconds:
             break
+    # Peak memory: one more step each, from a trimmed heap and a reset peak (not timed: every
+    # allocation of that step faults its pages in afresh).
+    for name, trainer in trainers.items():
+        batch, _ = fetch[name]()
+        _reset_peak_rss()
+        trainer.step(batch)
+        cells[name].rss.append(_peak_rss_gib())
     return cells
 
 
@@ -214,7 +222,7 @@ def main() -> None:
 
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {size}, "
-        f"peak RSS reset per step: {_reset_peak_rss()}"
+        f"peak RSS can be reset: {_reset_peak_rss()}"
     )
     rows: List[Tuple[str, str, str, str, Cell]] = []
     for preset in args.presets.split(","):

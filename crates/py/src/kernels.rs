@@ -25,7 +25,7 @@ fn require_c_order(py: Python<'_>, name: &str, c_contiguous: bool) -> PyResult<(
 }
 
 /// The slices of a CSR pattern's `ptr` and `cols`, each checked C-contiguous.
-fn csr_slices<'a>(
+pub(crate) fn csr_slices<'a>(
     py: Python<'_>,
     ptr: &'a PyReadonlyArray1<'_, i64>,
     cols: &'a PyReadonlyArray1<'_, i64>,
@@ -133,7 +133,7 @@ fn array2<'py, T: Element>(a: &Bound<'py, PyAny>) -> Option<PyReadonlyArray2<'py
 }
 
 /// The slice of a 2-D array checked C-contiguous, named `name` in the error.
-fn c_slice<'a, T: Element>(
+pub(crate) fn c_slice<'a, T: Element>(
     py: Python<'_>,
     name: &str,
     a: &'a PyReadonlyArray2<'_, T>,
@@ -143,7 +143,7 @@ fn c_slice<'a, T: Element>(
 }
 
 /// The writable slice of a 2-D array of `T`, named `name` in the error.
-fn c_slice_mut<'a, T: Element>(
+pub(crate) fn c_slice_mut<'a, T: Element>(
     py: Python<'_>,
     name: &str,
     a: &'a mut PyReadwriteArray2<'_, T>,
@@ -245,10 +245,10 @@ pub(crate) fn lane_conv_backward(
     })
 }
 
-/// A 2-D array of `T` named `name`, or `ArgumentError`.
-fn readable<'py, T: Element>(
+/// A 2-D array of `T` named `name`, or `ArgumentError` (`T` is the dtype of the argument `like`).
+pub(crate) fn readable<'py, T: Element>(
     py: Python<'_>,
-    name: &str,
+    (name, like): (&str, &str),
     a: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadonlyArray2<'py, T>> {
     array2(a).map_or_else(
@@ -256,24 +256,24 @@ fn readable<'py, T: Element>(
             raise(
                 py,
                 "ArgumentError",
-                format!("{name} must be a 2-D array of the dtype of grad"),
+                format!("{name} must be a 2-D array of the dtype of {like}"),
             )
         },
         Ok,
     )
 }
 
-/// A writable 2-D array of `T` named `name`, or `ArgumentError`.
-fn writable<'py, T: Element>(
+/// A writable 2-D array of `T` named `name`, or `ArgumentError` (`T` the dtype of `like`).
+pub(crate) fn writable<'py, T: Element>(
     py: Python<'_>,
-    name: &str,
+    (name, like): (&str, &str),
     a: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadwriteArray2<'py, T>> {
     a.extract().or_else(|_| {
         raise(
             py,
             "ArgumentError",
-            format!("{name} must be a writable 2-D array of the dtype of grad"),
+            format!("{name} must be a writable 2-D array of the dtype of {like}"),
         )
     })
 }
@@ -287,12 +287,16 @@ fn lane_conv_backward_typed<T: Real + Element>(
     threads: usize,
 ) -> PyResult<()> {
     let (grad, x, w) = (
-        readable::<T>(py, "grad", grad)?,
-        readable::<T>(py, "x", x)?,
-        readable::<T>(py, "w", w)?,
+        readable::<T>(py, ("grad", "grad"), grad)?,
+        readable::<T>(py, ("x", "grad"), x)?,
+        readable::<T>(py, ("w", "grad"), w)?,
     );
-    let mut gx = gx.map(|a| writable::<T>(py, "gx", a)).transpose()?;
-    let mut gw_t = gw_t.map(|a| writable::<T>(py, "gw_t", a)).transpose()?;
+    let mut gx = gx
+        .map(|a| writable::<T>(py, ("gx", "grad"), a))
+        .transpose()?;
+    let mut gw_t = gw_t
+        .map(|a| writable::<T>(py, ("gw_t", "grad"), a))
+        .transpose()?;
     let nodes = grad.shape()[0];
     let (grad, x, w) = (
         c_slice(py, "grad", &grad)?,

@@ -12,6 +12,7 @@
 mod engine;
 mod errors;
 mod kernels;
+mod lane_conv_layer;
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -302,6 +303,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::lane_conv_forward, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::lane_conv_backward, m)?)?;
+    m.add_function(wrap_pyfunction!(
+        lane_conv_layer::lane_conv_layer_forward,
+        m
+    )?)?;
+    m.add_function(wrap_pyfunction!(
+        lane_conv_layer::lane_conv_layer_backward,
+        m
+    )?)?;
     m.add_function(wrap_pyfunction!(resolve_threads, m)?)?;
     m.add_function(wrap_pyfunction!(engine::architecture_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;

@@ -95,6 +95,54 @@ def lane_conv_backward(
     ``gw_t = x^T (A^T grad)`` [d_in, slots * d_out], each written in place when given (``None``
     skips it); one dtype throughout; ``threads`` >= 1, the result independent of it."""
 
+def lane_conv_layer_forward(
+    ptr: "np.ndarray",
+    cols: "np.ndarray",
+    slots: int,
+    x: "np.ndarray",
+    w_t: "np.ndarray",
+    w2: "np.ndarray",
+    norms: "np.ndarray",
+    eps: float,
+    y: "np.ndarray",
+    t: "np.ndarray",
+    v: "np.ndarray",
+    stats: "np.ndarray",
+    threads: int,
+) -> None:
+    """The fused LaneConv layer ``y = ReLU(GN_2(ReLU(GN_1(t)) @ w2^T) + x)`` with ``t`` the
+    product of :func:`lane_conv_forward`, in place: float32 or float64 C-contiguous ``x``
+    [N, d], ``w_t`` [slots * d, d], ``w2`` [d, d] (``nn.Linear`` layout), ``norms`` [4, d]
+    (GN_1 weight, bias, GN_2 weight, bias), ``eps`` finite and > 0; writes ``y`` [N, d] and, for
+    the backward, ``t`` and ``v`` [N, d] and ``stats`` [N, 4]; ``threads`` >= 1, the result
+    independent of it. Raises ``ArgumentError`` naming the bad argument."""
+
+def lane_conv_layer_backward(
+    ptr: "np.ndarray",
+    cols: "np.ndarray",
+    slots: int,
+    grad: "np.ndarray",
+    x: "np.ndarray",
+    y: "np.ndarray",
+    t: "np.ndarray",
+    v: "np.ndarray",
+    stats: "np.ndarray",
+    w: "np.ndarray",
+    w2: "np.ndarray",
+    norms: "np.ndarray",
+    eps: float,
+    gx: "Optional[np.ndarray]",
+    gw_t: "Optional[np.ndarray]",
+    gw2: "np.ndarray",
+    gnorms: "np.ndarray",
+    threads: int,
+) -> None:
+    """The gradients of :func:`lane_conv_layer_forward` over the transposed stacked operator,
+    from ``grad`` (dL/dy) and what the forward wrote, with the stacked weights ``w``
+    [slots * d, d]: ``gx`` [N, d] and ``gw_t`` [d, slots * d] (each written when given, ``None``
+    skips it), ``gw2`` [d, d] and ``gnorms`` [4, d]; one dtype throughout; ``threads`` >= 1, the
+    result independent of it."""
+
 def csr_from_coo(
     rows: "np.ndarray", cols: "np.ndarray", n_rows: int
 ) -> Tuple["np.ndarray", "np.ndarray"]:

@@ -15,7 +15,7 @@ import torch
 from conftest import MAPS, SCENES
 from cooptraj import _native
 from cooptraj.errors import ArgumentError
-from cooptraj.nn import CoopTrajNet, config_from_preset, stacked_lane_conv
+from cooptraj.nn import CoopTrajNet, config_from_preset, fused_lane_layer, stacked_lane_conv
 from cooptraj.nn.layers import LaneConvBlock, set_impl
 from cooptraj.nn.probe import without_lanes
 from cooptraj.nn.stacked_lane_conv import LaneGraph, form_for, stacked_product
@@ -123,8 +123,9 @@ def test_operator_matches_the_reference_sum(
 def test_each_device_and_dtype_gets_its_form(
     batch: Dict[str, Tensor], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The native kernel takes CPU float32 and float64; everything else (CUDA, half precision,
-    any other device) the pure-PyTorch form, which is then the code that runs there."""
+    """The native kernels take CPU float32 and float64 (``"fast"``: the whole fused layer);
+    everything else (CUDA, half precision, any other device, or ``"fast-torch"``) the
+    pure-PyTorch form, which is then the code that runs there."""
     assert form_for(torch.device("cpu"), torch.float32) == "native"
     assert form_for(torch.device("cpu"), torch.float64) == "native"
     for device, dtype in [
@@ -138,8 +139,10 @@ def test_each_device_and_dtype_gets_its_form(
         assert form_for(torch.device(device), dtype) == "torch", (device, dtype)
     # The block's dispatch: count the calls into each form.
     calls: List[str] = []
-    for name, cls in [("native", stacked_lane_conv._NativeProduct)] + [
-        ("torch", stacked_lane_conv._TorchProduct)
+    for name, cls in [
+        ("native", stacked_lane_conv._NativeProduct),
+        ("torch", stacked_lane_conv._TorchProduct),
+        ("layer", fused_lane_layer._NativeLayer),
     ]:
         apply = cls.apply
 
@@ -152,9 +155,10 @@ def test_each_device_and_dtype_gets_its_form(
     edges = _lane_edges(batch)
     x = torch.randn(batch["lane_ctr"].shape[0], 8)
     for impl, dtype, want in [
-        ("fast", torch.float32, "native"),
-        ("fast", torch.float64, "native"),
+        ("fast", torch.float32, "layer"),
+        ("fast", torch.float64, "layer"),
         ("fast-torch", torch.float32, "torch"),
+        ("fast-torch", torch.float64, "torch"),
     ]:
         calls.clear()
         block.impl = impl

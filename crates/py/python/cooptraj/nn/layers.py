@@ -10,7 +10,8 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
-from .stacked_lane_conv import LaneGraph, stacked_product
+from .fused_lane_layer import lane_conv_layer
+from .stacked_lane_conv import LaneGraph, form_for, stacked_product
 
 __all__ = [
     "IMPLS",
@@ -114,7 +115,8 @@ class LaneConvBlock(nn.Module):
     (:func:`~cooptraj.nn.stacked_lane_conv.stacked_product`: the native fused kernel on CPU
     float32/float64, the pure-PyTorch form elsewhere); ``"fast-torch"`` is the same with the
     pure-PyTorch form everywhere; ``"plain"`` is the reference, a gather, a product and an
-    ``index_add`` per relation."""
+    ``index_add`` per relation. On CPU float32/float64, ``"fast"`` runs each whole layer as one
+    native kernel (:func:`~cooptraj.nn.fused_lane_layer.lane_conv_layer`)."""
 
     def __init__(self, d: int, relation_names: Sequence[str], layers: int) -> None:
         super().__init__()
@@ -144,6 +146,8 @@ class LaneConvBlock(nn.Module):
             raise ValueError(f"LaneConvBlock.impl must be one of {IMPLS}")
         fast = self.impl != "plain" and x.shape[0] > 0
         form = "torch" if self.impl == "fast-torch" else None
+        # "fast" on the CPU: each layer is one native kernel (cooptraj.nn.fused_lane_layer).
+        whole_layer = self.impl == "fast" and form_for(x.device, x.dtype) == "native"
         if isinstance(edges, LaneGraph):
             graph: Optional[LaneGraph] = edges
             edge_list = edges.edges
@@ -160,6 +164,9 @@ class LaneConvBlock(nn.Module):
             if fast and graph is not None:
                 names = [self.relation_names[r] for r in graph.used]
                 w = torch.cat([ctr.weight] + [rel[n].weight for n in names])
+                if whole_layer:
+                    x = lane_conv_layer(x, w, out.weight, norm1, norm2, graph)
+                    continue
                 t = stacked_product(x, w, graph, form)
                 # In place where autograd allows it (a layer norm keeps its input, not its
                 # output): two fewer [N, d] arrays written and read per layer.

@@ -1,0 +1,635 @@
+//! One whole LaneConv layer of training (SPEC 4.3) as one fused kernel, forward and backward:
+//!
+//! ```text
+//! t = [x | A_1 x | ... | A_R x] @ W_t      (the product of crate::stacked_lane_conv)
+//! u = ReLU(GN_1(t))
+//! v = u @ W_2^T
+//! y = ReLU(GN_2(v) + x)
+//! ```
+//!
+//! GN is `GroupNorm(1, d)` of one node's row: a layer norm over its `d` values (biased variance,
+//! `eps` inside the root) with a per-channel gain and bias.
+//!
+//! The forward runs the rest of the layer on each block of rows right after the block's product,
+//! while the block is in cache, and keeps `t`, `v` and each row's two means and inverse standard
+//! deviations ([`Kept`]) for the backward. The backward makes two passes: row by row from `dL/dy`
+//! to `dL/dt` (with the residual's share of `dL/dx`, and the gradients of `W_2` and of the norms'
+//! gains and biases as one partial per chunk), then the product's backward from `dL/dt`, added
+//! into `dL/dx`. Chunks and their order are those of the product, so the results are the same bit
+//! for bit for any thread count.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+use crate::error::{Error, Result};
+use crate::stacked_lane_conv::{backward_into, check_len, chunk_rows, each_chunk, Real, Stacked};
+
+/// The layer's parameters after the product.
+#[derive(Debug, Clone, Copy)]
+pub struct Tail<'a, T> {
+    /// `W_2`, `[d, d]` row-major as `nn.Linear` stores it (output by input).
+    pub w2: &'a [T],
+    /// `[4, d]`: GN_1's gain, GN_1's bias, GN_2's gain, GN_2's bias.
+    pub norms: &'a [T],
+    /// The norms' epsilon, added to the variance (1e-5 in SPEC 4); finite and positive.
+    pub eps: T,
+}
+
+/// What the forward keeps for the backward, `S` a `&mut [T]` (written by [`forward`]) or a
+/// `&[T]` (read by [`backward`]).
+#[derive(Debug)]
+pub struct Kept<S> {
+    /// `t`, the product, `[N, d]`.
+    pub t: S,
+    /// `v = u @ W_2^T`, `[N, d]`.
+    pub v: S,
+    /// Per node `[mean of t, 1 / std of t, mean of v, 1 / std of v]`, `[N, 4]`.
+    pub stats: S,
+}
+
+/// The gradients [`backward`] writes (each overwritten).
+#[derive(Debug)]
+pub struct Grads<'a, T> {
+    /// `dL/dx`, `[N, d]`, when asked for.
+    pub x: Option<&'a mut [T]>,
+    /// `dL/dW_t` transposed, `[d, slots * d]` (as [`crate::stacked_lane_conv::backward`]), when
+    /// asked for.
+    pub w_t: Option<&'a mut [T]>,
+    /// `dL/dW_2`, `[d, d]` (output by input).
+    pub w2: &'a mut [T],
+    /// `[4, d]`, in the order of [`Tail::norms`].
+    pub norms: &'a mut [T],
+}
+
+/// Checks the tail's shapes for width `d` and its epsilon.
+fn check_tail<T: Real>(tail: &Tail<'_, T>, d: usize) -> Result<()> {
+    check_len("w2", tail.w2.len(), d, d)?;
+    check_len("norms", tail.norms.len(), 4, d)?;
+    if !tail.eps.finite() || tail.eps <= T::default() {
+        return Err(Error::invalid("eps", "must be finite and positive"));
+    }
+    Ok(())
+}
+
+/// The width `d` of `x` over `nodes` nodes (`x` non-empty, a multiple of `nodes`).
+fn width_of<T>(x: &[T], nodes: usize) -> Result<usize> {
+    if nodes == 0 || x.is_empty() || !x.len().is_multiple_of(nodes) {
+        return Err(Error::invalid(
+            "x",
+            format!("{} values for {nodes} nodes", x.len()),
+        ));
+    }
+    Ok(x.len() / nodes)
+}
+
+/// Normalises `row` in place to `(row - mean) / std` and returns `(mean, 1 / std)`.
+fn normalise<T: Real>(row: &mut [T], eps: T) -> (T, T) {
+    let n = T::of_count(row.len());
+    let mut sum = T::default();
+    for &v in row.iter() {
+        sum += v;
+    }
+    let mean = sum / n;
+    let mut sq = T::default();
+    for &v in row.iter() {
+        sq += (v - mean) * (v - mean);
+    }
+    let inv = (sq / n + eps).inv_sqrt();
+    for v in row.iter_mut() {
+        *v = (*v - mean) * inv;
+    }
+    (mean, inv)
+}
+
+/// `max(v, 0)`.
+fn relu<T: Real>(v: T) -> T {
+    if v > T::default() {
+        v
+    } else {
+        T::default()
+    }
+}
+
+/// The layer forward: `y` `[N, d]` from `x` `[N, d]`, the stacked transposed weights `w_t`
+/// `[slots * d, d]` (as [`crate::stacked_lane_conv::forward`]) and `tail`, on `threads` threads;
+/// `kept` receives what [`backward`] needs. Every shape is checked
+/// ([`Error::InvalidArgument`] naming the argument).
+pub fn forward<T: Real>(
+    op: Stacked<'_>,
+    x: &[T],
+    w_t: &[T],
+    tail: Tail<'_, T>,
+    y: &mut [T],
+    kept: Kept<&mut [T]>,
+    threads: usize,
+) -> Result<()> {
+    let n = op.nodes;
+    let d = width_of(x, n)?;
+    check_tail(&tail, d)?;
+    check_len("w_t", w_t.len(), op.slots * d, d)?;
+    for (name, a, cols) in [
+        ("y", y.len(), d),
+        ("t", kept.t.len(), d),
+        ("v", kept.v.len(), d),
+    ] {
+        check_len(name, a, n, cols)?;
+    }
+    check_len("stats", kept.stats.len(), n, 4)?;
+    // The product checks the pattern; the tail runs only on its result.
+    crate::stacked_lane_conv::forward(op, x, w_t, d, &mut *kept.t, threads)?;
+    let chunk = chunk_rows(n);
+    let items: Vec<_> = y
+        .chunks_mut(chunk * d)
+        .zip(kept.t.chunks(chunk * d))
+        .zip(kept.v.chunks_mut(chunk * d))
+        .zip(kept.stats.chunks_mut(chunk * 4))
+        .enumerate()
+        .collect();
+    let w2_t = MatRef::from_row_major_slice(tail.w2, d, d).transpose();
+    let (g1, b1) = (&tail.norms[..d], &tail.norms[d..2 * d]);
+    let (g2, b2) = (&tail.norms[2 * d..3 * d], &tail.norms[3 * d..]);
+    let block = op.block_rows::<T>(d);
+    each_chunk(
+        items,
+        threads,
+        || vec![T::default(); block * d],
+        |u, c, (((y, t), v), stats)| {
+            let first_node = c * chunk;
+            for first in (0..y.len() / d).step_by(block) {
+                let rows = block.min(y.len() / d - first);
+                let u = &mut u[..rows * d];
+                let at = first * d..(first + rows) * d;
+                u.copy_from_slice(&t[at.clone()]);
+                for (r, row) in u.chunks_exact_mut(d).enumerate() {
+                    let (mean, inv) = normalise(row, tail.eps);
+                    stats[(first + r) * 4] = mean;
+                    stats[(first + r) * 4 + 1] = inv;
+                    for ((o, &g), &b) in row.iter_mut().zip(g1).zip(b1) {
+                        *o = relu(*o * g + b);
+                    }
+                }
+                let v = &mut v[at.clone()];
+                matmul(
+                    MatMut::from_row_major_slice_mut(v, rows, d),
+                    Accum::Replace,
+                    MatRef::from_row_major_slice(u, rows, d),
+                    w2_t,
+                    T::ONE,
+                    Par::Seq,
+                );
+                let x = &x[(first_node + first) * d..][..rows * d];
+                let y = &mut y[at];
+                for (r, ((out, v), x)) in y
+                    .chunks_exact_mut(d)
+                    .zip(v.chunks_exact(d))
+                    .zip(x.chunks_exact(d))
+                    .enumerate()
+                {
+                    out.copy_from_slice(v);
+                    let (mean, inv) = normalise(out, tail.eps);
+                    stats[(first + r) * 4 + 2] = mean;
+                    stats[(first + r) * 4 + 3] = inv;
+                    for (((o, &g), &b), &xi) in out.iter_mut().zip(g2).zip(b2).zip(x) {
+                        *o = relu(*o * g + b + xi);
+                    }
+                }
+            }
+        },
+    );
+    Ok(())
+}
+
+/// The backward of a layer norm with gain `gain` from `g` (`dL/d(output)`) over the normalised
+/// row `n`, in place: `g` becomes `dL/d(input) = inv * (h - mean(h) - n * mean(h * n))` with
+/// `h = g * gain`; `gain_grad += g * n` and `bias_grad += g` first.
+fn norm_backward<T: Real>(
+    g: &mut [T],
+    n: &[T],
+    inv: T,
+    gain: &[T],
+    (gain_grad, bias_grad): (&mut [T], &mut [T]),
+) {
+    let count = T::of_count(g.len());
+    let (mut sum_h, mut sum_hn) = (T::default(), T::default());
+    for (i, gi) in g.iter_mut().enumerate() {
+        gain_grad[i] += *gi * n[i];
+        bias_grad[i] += *gi;
+        *gi *= gain[i];
+        sum_h += *gi;
+        sum_hn += *gi * n[i];
+    }
+    let (mean_h, mean_hn) = (sum_h / count, sum_hn / count);
+    for (gi, &ni) in g.iter_mut().zip(n) {
+        *gi = inv * (*gi - mean_h - ni * mean_hn);
+    }
+}
+
+/// The layer backward from `grad` (`dL/dy`, `[N, d]`), the forward's `x`, `y` and `kept`, over
+/// the transposed operator `op_t`, the stacked weights `w` (`[slots * d, d]`, as
+/// [`crate::stacked_lane_conv::backward`]) and `tail`, on `threads` threads, into `grads`. Shapes
+/// are checked as in [`forward`].
+#[allow(clippy::too_many_arguments)]
+pub fn backward<T: Real>(
+    op_t: Stacked<'_>,
+    grad: &[T],
+    (x, y): (&[T], &[T]),
+    kept: Kept<&[T]>,
+    w: &[T],
+    tail: Tail<'_, T>,
+    mut grads: Grads<'_, T>,
+    threads: usize,
+) -> Result<()> {
+    let n = op_t.nodes;
+    let d = width_of(x, n)?;
+    check_tail(&tail, d)?;
+    for (name, a) in [("grad", grad.len()), ("y", y.len()), ("t", kept.t.len())] {
+        check_len(name, a, n, d)?;
+    }
+    check_len("v", kept.v.len(), n, d)?;
+    check_len("stats", kept.stats.len(), n, 4)?;
+    check_len("gw2", grads.w2.len(), d, d)?;
+    check_len("gnorms", grads.norms.len(), 4, d)?;
+    if let Some(g) = &grads.x {
+        check_len("gx", g.len(), n, d)?;
+    }
+    let chunk = chunk_rows(n);
+    let chunks = n.div_ceil(chunk);
+    // Per chunk: dL/dW_2 then the four norm gradients.
+    let part = d * d + 4 * d;
+    let mut partials = vec![T::default(); chunks * part];
+    let mut gt = vec![T::default(); n * d];
+    let gx_parts: Vec<Option<&mut [T]>> = match grads.x.as_deref_mut() {
+        Some(g) => g.chunks_mut(chunk * d).map(Some).collect(),
+        None => (0..chunks).map(|_| None).collect(),
+    };
+    let items: Vec<_> = gt
+        .chunks_mut(chunk * d)
+        .zip(partials.chunks_mut(part))
+        .zip(gx_parts)
+        .enumerate()
+        .collect();
+    let w2 = MatRef::from_row_major_slice(tail.w2, d, d);
+    let block = op_t.block_rows::<T>(d);
+    // Per thread: the recomputed `u`, `dL/dv` and its transpose (`[d, rows]`, the row-major left
+    // operand of dL/dW_2) and the normalised row.
+    let scratch = || {
+        let buf = || vec![T::default(); block * d];
+        (buf(), buf(), buf(), vec![T::default(); d])
+    };
+    each_chunk(
+        items,
+        threads,
+        scratch,
+        |(u, gv, gv_t, normed), c, ((gt, partial), mut gx)| {
+            let first_node = c * chunk;
+            let (gw2, gnorms) = partial.split_at_mut(d * d);
+            let (gg1, rest) = gnorms.split_at_mut(d);
+            let (gb1, rest) = rest.split_at_mut(d);
+            let (gg2, gb2) = rest.split_at_mut(d);
+            let (g1, b1) = (&tail.norms[..d], &tail.norms[d..2 * d]);
+            let g2 = &tail.norms[2 * d..3 * d];
+            for first in (0..gt.len() / d).step_by(block) {
+                let rows = block.min(gt.len() / d - first);
+                let node0 = first_node + first;
+                let at = node0 * d..(node0 + rows) * d;
+                let (u, gv, gv_t) = (
+                    &mut u[..rows * d],
+                    &mut gv[..rows * d],
+                    &mut gv_t[..rows * d],
+                );
+                // dL/dy -> the residual's dL/dx and dL/dv; `u` recomputed from `t`.
+                for r in 0..rows {
+                    let row = (node0 + r) * d..(node0 + r + 1) * d;
+                    let s = &kept.stats[(node0 + r) * 4..][..4];
+                    let gr = &mut gv[r * d..][..d];
+                    for ((o, &gi), &yi) in
+                        gr.iter_mut().zip(&grad[row.clone()]).zip(&y[row.clone()])
+                    {
+                        *o = if yi > T::default() { gi } else { T::default() };
+                    }
+                    if let Some(gx) = gx.as_deref_mut() {
+                        gx[(first + r) * d..][..d].copy_from_slice(gr);
+                    }
+                    for (o, &vi) in normed.iter_mut().zip(&kept.v[row.clone()]) {
+                        *o = (vi - s[2]) * s[3];
+                    }
+                    norm_backward(gr, normed, s[3], g2, (&mut *gg2, &mut *gb2));
+                    let ur = &mut u[r * d..][..d];
+                    for (((o, &ti), &g), &b) in ur.iter_mut().zip(&kept.t[row]).zip(g1).zip(b1) {
+                        *o = relu((ti - s[0]) * s[1] * g + b);
+                    }
+                }
+                for (r, row) in gv.chunks_exact(d).enumerate() {
+                    for (i, &v) in row.iter().enumerate() {
+                        gv_t[i * rows + r] = v;
+                    }
+                }
+                // dL/dW_2 += dL/dv^T u; dL/du = dL/dv @ W_2 (into gt's rows).
+                matmul(
+                    MatMut::from_row_major_slice_mut(gw2, d, d),
+                    Accum::Add,
+                    MatRef::from_row_major_slice(gv_t, d, rows),
+                    MatRef::from_row_major_slice(u, rows, d),
+                    T::ONE,
+                    Par::Seq,
+                );
+                let gu = &mut gt[first * d..][..rows * d];
+                matmul(
+                    MatMut::from_row_major_slice_mut(gu, rows, d),
+                    Accum::Replace,
+                    MatRef::from_row_major_slice(gv, rows, d),
+                    w2,
+                    T::ONE,
+                    Par::Seq,
+                );
+                // dL/du -> dL/dt through the ReLU and GN_1.
+                for (r, g) in gu.chunks_exact_mut(d).enumerate() {
+                    let s = &kept.stats[(node0 + r) * 4..][..4];
+                    for ((gi, &ui), (o, &ti)) in g
+                        .iter_mut()
+                        .zip(&u[r * d..][..d])
+                        .zip(normed.iter_mut().zip(&kept.t[at.start + r * d..][..d]))
+                    {
+                        if ui <= T::default() {
+                            *gi = T::default();
+                        }
+                        *o = (ti - s[0]) * s[1];
+                    }
+                    norm_backward(g, normed, s[1], g1, (&mut *gg1, &mut *gb1));
+                }
+            }
+        },
+    );
+    backward_into(op_t, &gt, x, w, (grads.x, Accum::Add), grads.w_t, threads)?;
+    let (gw2, gnorms) = (grads.w2, grads.norms);
+    gw2.fill(T::default());
+    gnorms.fill(T::default());
+    for p in partials.chunks_exact(part) {
+        for (o, &v) in gw2.iter_mut().chain(gnorms.iter_mut()).zip(p) {
+            *o += v;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stacked_lane_conv::tests::{patterns, reference, relations, Rng};
+    use crate::stacked_lane_conv::MIN_CHUNK_ROWS;
+
+    /// A random layer over `n` nodes: the relations, `x`, the stacked weights `w` (`[S d, d]`,
+    /// block `s` = `W_s` as `[d_out, d_in]`), `W_2` and the norms.
+    struct Case {
+        rel: Vec<Vec<(i64, i64)>>,
+        n: usize,
+        d: usize,
+        x: Vec<f64>,
+        w: Vec<f64>,
+        w2: Vec<f64>,
+        norms: Vec<f64>,
+    }
+
+    impl Case {
+        fn new(rng: &mut Rng, n: usize, slots: usize, d: usize) -> Case {
+            let mut vals = |k: usize| (0..k).map(|_| rng.value()).collect::<Vec<f64>>();
+            let (x, w, w2) = (vals(n * d), vals(slots * d * d), vals(d * d));
+            let norms = vals(4 * d);
+            let rel = relations(rng, n, slots, 2 * n);
+            Case {
+                rel,
+                n,
+                d,
+                x,
+                w,
+                w2,
+                norms,
+            }
+        }
+
+        fn slots(&self) -> usize {
+            self.rel.len() + 1
+        }
+
+        /// `w` as `[S d_in, d_out]` (block `s` transposed).
+        fn w_t(&self) -> Vec<f64> {
+            let (s, d) = (self.slots(), self.d);
+            let mut w_t = vec![0.0; s * d * d];
+            for b in 0..s {
+                for o in 0..d {
+                    for i in 0..d {
+                        w_t[(b * d + i) * d + o] = self.w[(b * d + o) * d + i];
+                    }
+                }
+            }
+            w_t
+        }
+
+        /// The layer by the definition, one value at a time: `y`.
+        fn reference_forward(&self) -> Vec<f64> {
+            let (n, d) = (self.n, self.d);
+            let zero = vec![0.0; n * d];
+            let (t, _, _) = reference(&self.rel, &self.x, &self.w, &zero, (n, d, d));
+            let ln = |row: &[f64], g: &[f64], b: &[f64]| -> Vec<f64> {
+                let mean = row.iter().sum::<f64>() / d as f64;
+                let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / d as f64;
+                let sd = (var + 1e-5).sqrt();
+                (0..d).map(|i| (row[i] - mean) / sd * g[i] + b[i]).collect()
+            };
+            let nm = |k: usize| &self.norms[k * d..(k + 1) * d];
+            let mut y = vec![0.0; n * d];
+            for u in 0..n {
+                let a: Vec<f64> = ln(&t[u * d..][..d], nm(0), nm(1))
+                    .iter()
+                    .map(|&v| v.max(0.0))
+                    .collect();
+                let v: Vec<f64> = (0..d)
+                    .map(|o| (0..d).map(|i| self.w2[o * d + i] * a[i]).sum())
+                    .collect();
+                let out = ln(&v, nm(2), nm(3));
+                for i in 0..d {
+                    y[u * d + i] = (out[i] + self.x[u * d + i]).max(0.0);
+                }
+            }
+            y
+        }
+
+        /// The fused forward on `threads` threads: `y`, `t`, `v`, `stats`.
+        fn forward(&self, threads: usize) -> [Vec<f64>; 4] {
+            let ((fp, fc), _) = patterns(&self.rel, self.n);
+            let op = Stacked {
+                ptr: &fp,
+                cols: &fc,
+                nodes: self.n,
+                slots: self.slots(),
+            };
+            let (n, d) = (self.n, self.d);
+            let (mut y, mut t, mut v) = (
+                vec![f64::NAN; n * d],
+                vec![f64::NAN; n * d],
+                vec![f64::NAN; n * d],
+            );
+            let mut stats = vec![f64::NAN; n * 4];
+            let tail = Tail {
+                w2: &self.w2,
+                norms: &self.norms,
+                eps: 1e-5,
+            };
+            let kept = Kept {
+                t: &mut t[..],
+                v: &mut v[..],
+                stats: &mut stats[..],
+            };
+            forward(op, &self.x, &self.w_t(), tail, &mut y, kept, threads).unwrap();
+            [y, t, v, stats]
+        }
+
+        /// The fused backward of `L = sum(c * y)`: `dx`, `dw_t`, `dw2`, `dnorms`.
+        fn backward(&self, c: &[f64], threads: usize) -> [Vec<f64>; 4] {
+            let [y, t, v, stats] = self.forward(threads);
+            let (_, (bp, bc)) = patterns(&self.rel, self.n);
+            let op_t = Stacked {
+                ptr: &bp,
+                cols: &bc,
+                nodes: self.n,
+                slots: self.slots(),
+            };
+            let (n, d, s) = (self.n, self.d, self.slots());
+            let (mut gx, mut gw_t) = (vec![f64::NAN; n * d], vec![f64::NAN; d * s * d]);
+            let (mut gw2, mut gnorms) = (vec![f64::NAN; d * d], vec![f64::NAN; 4 * d]);
+            let tail = Tail {
+                w2: &self.w2,
+                norms: &self.norms,
+                eps: 1e-5,
+            };
+            let kept = Kept {
+                t: &t[..],
+                v: &v[..],
+                stats: &stats[..],
+            };
+            let grads = Grads {
+                x: Some(&mut gx),
+                w_t: Some(&mut gw_t),
+                w2: &mut gw2,
+                norms: &mut gnorms,
+            };
+            backward(op_t, c, (&self.x, &y), kept, &self.w, tail, grads, threads).unwrap();
+            [gx, gw_t, gw2, gnorms]
+        }
+
+        /// The input named `name`.
+        fn field(&mut self, name: &str) -> &mut Vec<f64> {
+            match name {
+                "x" => &mut self.x,
+                "w" => &mut self.w,
+                "w2" => &mut self.w2,
+                _ => &mut self.norms,
+            }
+        }
+
+        fn loss(&self, c: &[f64]) -> f64 {
+            self.reference_forward()
+                .iter()
+                .zip(c)
+                .map(|(a, b)| a * b)
+                .sum()
+        }
+    }
+
+    #[test]
+    fn forward_equals_the_definition_and_backward_equals_finite_differences() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        for (n, slots, d) in [(9, 3, 4), (2 * MIN_CHUNK_ROWS + 5, 4, 6)] {
+            let mut case = Case::new(&mut rng, n, slots, d);
+            let y_ref = case.reference_forward();
+            let [y, ..] = case.forward(2);
+            for (a, b) in y.iter().zip(&y_ref) {
+                assert!((a - b).abs() < 1e-9, "y {a} vs {b}");
+            }
+            let c: Vec<f64> = (0..n * d).map(|_| rng.value()).collect();
+            let [gx, gw_t, gw2, gnorms] = case.backward(&c, 2);
+            // Central differences of the definition at a few coordinates of every input.
+            let h = 1e-6;
+            for k in 0..12 {
+                let picks = [
+                    ("x", (k * 7919) % (n * d)),
+                    ("w", (k * 104_729) % (slots * d * d)),
+                    ("w2", (k * 31) % (d * d)),
+                    ("norms", (k * 13) % (4 * d)),
+                ];
+                for (name, i) in picks {
+                    let v0 = case.field(name)[i];
+                    case.field(name)[i] = v0 + h;
+                    let up = case.loss(&c);
+                    case.field(name)[i] = v0 - h;
+                    let down = case.loss(&c);
+                    case.field(name)[i] = v0;
+                    let want = (up - down) / (2.0 * h);
+                    let got = match name {
+                        "x" => gx[i],
+                        // w[(s d + o) d + i] is gw_t[i][s d + o].
+                        "w" => {
+                            let (row, col) = (i / d, i % d);
+                            gw_t[col * slots * d + row]
+                        }
+                        "w2" => gw2[i],
+                        _ => gnorms[i],
+                    };
+                    assert!(
+                        (got - want).abs() < 1e-5 * (1.0 + want.abs()),
+                        "d{name}[{i}]: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        // Four chunks of several blocks each.
+        let case = Case::new(&mut rng, 4 * MIN_CHUNK_ROWS + 37, 15, 8);
+        let c: Vec<f64> = (0..case.n * case.d).map(|_| rng.value()).collect();
+        let (f1, b1) = (case.forward(1), case.backward(&c, 1));
+        for threads in [2, 3, 8] {
+            assert!(case.forward(threads) == f1, "forward on {threads} threads");
+            assert!(
+                case.backward(&c, threads) == b1,
+                "backward on {threads} threads"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_arguments_name_themselves() {
+        let mut rng = Rng(7);
+        let case = Case::new(&mut rng, 5, 2, 3);
+        let ((fp, fc), _) = patterns(&case.rel, case.n);
+        let op = Stacked {
+            ptr: &fp,
+            cols: &fc,
+            nodes: 5,
+            slots: 2,
+        };
+        let (mut y, mut t, mut v, mut st) =
+            (vec![0.0; 15], vec![0.0; 15], vec![0.0; 15], vec![0.0; 20]);
+        let w_t = case.w_t();
+        let mut run = |w2: &[f64], norms: &[f64], eps: f64, stats_len: usize| {
+            let kept = Kept {
+                t: &mut t[..],
+                v: &mut v[..],
+                stats: &mut st[..stats_len],
+            };
+            let tail = Tail { w2, norms, eps };
+            forward(op, &case.x, &w_t, tail, &mut y, kept, 1)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(run(&case.w2[..8], &case.norms, 1e-5, 20).contains("w2"));
+        assert!(run(&case.w2, &case.norms[..11], 1e-5, 20).contains("norms"));
+        assert!(run(&case.w2, &case.norms, 0.0, 20).contains("eps"));
+        assert!(run(&case.w2, &case.norms, f64::NAN, 20).contains("eps"));
+        assert!(run(&case.w2, &case.norms, f64::INFINITY, 20).contains("eps"));
+        assert!(run(&case.w2, &case.norms, 1e-5, 19).contains("stats"));
+    }
+}
