@@ -21,7 +21,7 @@ def main() -> None:
     torch.set_num_threads(2)
     torch.manual_seed(0)
     model = CoopTrajNet(config_from_preset("small"))
-    opt = torch.optim.Adam(model.parameters(), 1e-3)
+    opt = torch.optim.Adam(model.parameters(), 1e-3, fused=True)
     ds = cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
 
     def step(idx: List[int]) -> None:

@@ -56,7 +56,7 @@ def main() -> None:
         module.register_forward_hook(post)
         module.register_full_backward_pre_hook(bpre)
         module.register_full_backward_hook(bpost)
-    opt = torch.optim.Adam(model.parameters(), 1e-3)
+    opt = torch.optim.Adam(model.parameters(), 1e-3, fused=True)
     for _ in range(args.reps):
         fwd.clear()
         bwd.clear()

@@ -103,7 +103,7 @@ class Trainer:
 
     def __init__(self, model: CoopTrajNet) -> None:
         self.model = model
-        self.opt = torch.optim.Adam(model.parameters(), lr=1e-3)
+        self.opt = torch.optim.Adam(model.parameters(), lr=1e-3, fused=True)  # as the trainer
 
     def step(self, batch: Dict[str, torch.Tensor]) -> float:
         self.opt.zero_grad(set_to_none=True)

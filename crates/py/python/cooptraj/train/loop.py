@@ -128,7 +128,9 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
     if state is not None:
         model.load_state_dict(state["model"])
     model.to(device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=a["lr"])
+    # The fused Adam (one kernel over all parameters; CPU and CUDA): 4x faster per step than
+    # the per-parameter loop on the CPU (BENCHMARKS.md), the same update rule.
+    optimizer = torch.optim.Adam(model.parameters(), lr=a["lr"], fused=True)
     scheduler = torch.optim.lr_scheduler.OneCycleLR(
         optimizer, max_lr=a["lr"], total_steps=total_steps
     )
