@@ -22,7 +22,9 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
 use crate::error::{Error, Result};
-use crate::stacked_lane_conv::{backward_into, check_len, chunk_rows, each_chunk, Real, Stacked};
+use crate::stacked_lane_conv::{
+    backward_into, check_len, chunk_rows, each_chunk, transpose_into, Real, Stacked,
+};
 
 /// The layer's parameters after the product.
 #[derive(Debug, Clone, Copy)]
@@ -61,6 +63,17 @@ pub struct Grads<'a, T> {
     pub norms: &'a mut [T],
 }
 
+/// Bytes of the `[rows, d]` arrays one block of the layer's tail walks (about six of them: `t`,
+/// `u`, `v`, `y` and `x` forward, as many backward): half of a core's L2 cache.
+const TAIL_BLOCK_BYTES: usize = 512 << 10;
+
+/// Nodes per block of the layer: the product's block ([`Stacked`]'s), or fewer, so that the
+/// tail's arrays stay in L2 (at least 16).
+fn layer_block_rows<T>(op: Stacked<'_>, d: usize) -> usize {
+    let tail = TAIL_BLOCK_BYTES / (6 * d * std::mem::size_of::<T>()).max(1);
+    op.block_rows::<T>(d).min(tail.max(16))
+}
+
 /// Checks the tail's shapes for width `d` and its epsilon.
 fn check_tail<T: Real>(tail: &Tail<'_, T>, d: usize) -> Result<()> {
     check_len("w2", tail.w2.len(), d, d)?;
@@ -82,21 +95,53 @@ fn width_of<T>(x: &[T], nodes: usize) -> Result<usize> {
     Ok(x.len() / nodes)
 }
 
+/// `sum_i a[i] * b[i]` in eight interleaved partial sums added in a fixed order: a float sum
+/// in one chain does not vectorise (each add waits for the last), which made the norms the
+/// slowest part of the layer.
+fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::default(); 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: T = {
+        let mut t = T::default();
+        for (&x, &y) in ca.remainder().iter().zip(cb.remainder()) {
+            t += x * y;
+        }
+        t
+    };
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// `sum_i a[i]`, as [`dot`] does it.
+fn sum_of<T: Real>(a: &[T]) -> T {
+    let mut acc = [T::default(); 8];
+    let chunks = a.chunks_exact(8);
+    let mut tail = T::default();
+    for &x in chunks.remainder() {
+        tail += x;
+    }
+    for x in chunks {
+        for k in 0..8 {
+            acc[k] += x[k];
+        }
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
 /// Normalises `row` in place to `(row - mean) / std` and returns `(mean, 1 / std)`.
 fn normalise<T: Real>(row: &mut [T], eps: T) -> (T, T) {
     let n = T::of_count(row.len());
-    let mut sum = T::default();
-    for &v in row.iter() {
-        sum += v;
-    }
-    let mean = sum / n;
-    let mut sq = T::default();
-    for &v in row.iter() {
-        sq += (v - mean) * (v - mean);
-    }
-    let inv = (sq / n + eps).inv_sqrt();
+    let mean = sum_of(row) / n;
     for v in row.iter_mut() {
-        *v = (*v - mean) * inv;
+        *v -= mean;
+    }
+    let inv = (dot(row, row) / n + eps).inv_sqrt();
+    for v in row.iter_mut() {
+        *v *= inv;
     }
     (mean, inv)
 }
@@ -135,12 +180,11 @@ pub fn forward<T: Real>(
         check_len(name, a, n, cols)?;
     }
     check_len("stats", kept.stats.len(), n, 4)?;
-    // The product checks the pattern; the tail runs only on its result.
-    crate::stacked_lane_conv::forward(op, x, w_t, d, &mut *kept.t, threads)?;
+    op.check()?;
     let chunk = chunk_rows(n);
     let items: Vec<_> = y
         .chunks_mut(chunk * d)
-        .zip(kept.t.chunks(chunk * d))
+        .zip(kept.t.chunks_mut(chunk * d))
         .zip(kept.v.chunks_mut(chunk * d))
         .zip(kept.stats.chunks_mut(chunk * 4))
         .enumerate()
@@ -148,17 +192,27 @@ pub fn forward<T: Real>(
     let w2_t = MatRef::from_row_major_slice(tail.w2, d, d).transpose();
     let (g1, b1) = (&tail.norms[..d], &tail.norms[d..2 * d]);
     let (g2, b2) = (&tail.norms[2 * d..3 * d], &tail.norms[3 * d..]);
-    let block = op.block_rows::<T>(d);
+    let block = layer_block_rows::<T>(op, d);
+    let w_t = MatRef::from_row_major_slice(w_t, op.slots * d, d);
+    // Per thread: the block's aggregate and `u`.
+    let scratch = || {
+        (
+            vec![T::default(); block * op.slots * d],
+            vec![T::default(); block * d],
+        )
+    };
     each_chunk(
         items,
         threads,
-        || vec![T::default(); block * d],
-        |u, c, (((y, t), v), stats)| {
+        scratch,
+        |(z, u), c, (((y, t), v), stats)| {
             let first_node = c * chunk;
             for first in (0..y.len() / d).step_by(block) {
                 let rows = block.min(y.len() / d - first);
                 let u = &mut u[..rows * d];
                 let at = first * d..(first + rows) * d;
+                // The block's product, then the rest of the layer on it while it is in cache.
+                op.product_block(x, w_t, first_node + first, z, &mut t[at.clone()]);
                 u.copy_from_slice(&t[at.clone()]);
                 for (r, row) in u.chunks_exact_mut(d).enumerate() {
                     let (mean, inv) = normalise(row, tail.eps);
@@ -210,15 +264,18 @@ fn norm_backward<T: Real>(
     (gain_grad, bias_grad): (&mut [T], &mut [T]),
 ) {
     let count = T::of_count(g.len());
-    let (mut sum_h, mut sum_hn) = (T::default(), T::default());
-    for (i, gi) in g.iter_mut().enumerate() {
-        gain_grad[i] += *gi * n[i];
-        bias_grad[i] += *gi;
-        *gi *= gain[i];
-        sum_h += *gi;
-        sum_hn += *gi * n[i];
+    for ((((gi, &ni), &wi), gw), gb) in g
+        .iter_mut()
+        .zip(n)
+        .zip(gain)
+        .zip(gain_grad.iter_mut())
+        .zip(bias_grad.iter_mut())
+    {
+        *gw += *gi * ni;
+        *gb += *gi;
+        *gi *= wi;
     }
-    let (mean_h, mean_hn) = (sum_h / count, sum_hn / count);
+    let (mean_h, mean_hn) = (sum_of(g) / count, dot(g, n) / count);
     for (gi, &ni) in g.iter_mut().zip(n) {
         *gi = inv * (*gi - mean_h - ni * mean_hn);
     }
@@ -269,7 +326,7 @@ pub fn backward<T: Real>(
         .enumerate()
         .collect();
     let w2 = MatRef::from_row_major_slice(tail.w2, d, d);
-    let block = op_t.block_rows::<T>(d);
+    let block = layer_block_rows::<T>(op_t, d);
     // Per thread: the recomputed `u`, `dL/dv` and its transpose (`[d, rows]`, the row-major left
     // operand of dL/dW_2) and the normalised row.
     let scratch = || {
@@ -319,11 +376,7 @@ pub fn backward<T: Real>(
                         *o = relu((ti - s[0]) * s[1] * g + b);
                     }
                 }
-                for (r, row) in gv.chunks_exact(d).enumerate() {
-                    for (i, &v) in row.iter().enumerate() {
-                        gv_t[i * rows + r] = v;
-                    }
-                }
+                transpose_into(gv, d, gv_t);
                 // dL/dW_2 += dL/dv^T u; dL/du = dL/dv @ W_2 (into gt's rows).
                 matmul(
                     MatMut::from_row_major_slice_mut(gw2, d, d),
@@ -539,7 +592,8 @@ mod tests {
     #[test]
     fn forward_equals_the_definition_and_backward_equals_finite_differences() {
         let mut rng = Rng(0x2545_f491_4f6c_dd1d);
-        for (n, slots, d) in [(9, 3, 4), (2 * MIN_CHUNK_ROWS + 5, 4, 6)] {
+        // The last case has the identity operator (one slot, no relations).
+        for (n, slots, d) in [(9, 3, 4), (2 * MIN_CHUNK_ROWS + 5, 4, 6), (11, 1, 5)] {
             let mut case = Case::new(&mut rng, n, slots, d);
             let y_ref = case.reference_forward();
             let [y, ..] = case.forward(2);

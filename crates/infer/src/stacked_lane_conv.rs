@@ -54,6 +54,7 @@ pub trait Real:
     + PartialOrd
     + std::ops::AddAssign
     + std::ops::MulAssign
+    + std::ops::SubAssign
     + std::ops::Add<Output = Self>
     + std::ops::Sub<Output = Self>
     + std::ops::Mul<Output = Self>
@@ -113,7 +114,7 @@ pub struct Stacked<'a> {
 
 impl Stacked<'_> {
     /// Checks the pattern: `slots >= 1`, `nodes * slots` rows, columns in `[0, nodes)`.
-    fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         if self.slots == 0 {
             return Err(Error::invalid("slots", "must be at least 1"));
         }
@@ -144,6 +145,24 @@ impl Stacked<'_> {
             for &c in &self.cols[a..b] {
                 for (o, &v) in out.iter_mut().zip(&x[c as usize * width..][..width]) {
                     *o += v;
+                }
+            }
+        }
+    }
+}
+
+/// `dst = src^T` for `src` row-major `[rows, cols]` (`rows = src.len() / cols`) and `dst`
+/// `[cols, rows]`, in tiles of 16 x 16 so that neither side is walked with a long stride.
+pub(crate) fn transpose_into<T: Copy>(src: &[T], cols: usize, dst: &mut [T]) {
+    const TILE: usize = 16;
+    let rows = src.len() / cols.max(1);
+    for r0 in (0..rows).step_by(TILE) {
+        let r1 = (r0 + TILE).min(rows);
+        for c0 in (0..cols).step_by(TILE) {
+            for c in c0..(c0 + TILE).min(cols) {
+                let out = &mut dst[c * rows..][r0..r1];
+                for (o, r) in out.iter_mut().zip(r0..r1) {
+                    *o = src[r * cols + c];
                 }
             }
         }
@@ -359,14 +378,7 @@ pub(crate) fn backward_into<T: Real>(
                 }
                 if let Some(gw) = gw_part.as_deref_mut() {
                     let xt = &mut xt[..rows * d_in];
-                    for (r, row) in x[first * d_in..][..rows * d_in]
-                        .chunks_exact(d_in)
-                        .enumerate()
-                    {
-                        for (i, &v) in row.iter().enumerate() {
-                            xt[i * rows + r] = v;
-                        }
-                    }
+                    transpose_into(&x[first * d_in..][..rows * d_in], d_in, xt);
                     matmul(
                         MatMut::from_row_major_slice_mut(gw, d_in, k),
                         Accum::Add,
