@@ -39,6 +39,11 @@
 //!   a thread pool, [`Model::predict_traced`] reporting each module's output) into a
 //!   [`prediction::Prediction`] (local and city frame, probabilities); [`metrics`] scores the AOI;
 //! - [`profile`] counts each module's operations and times them.
+//!
+//! Beside the engine, the trainer's CPU kernels (through `cooptraj._native`, forward and
+//! backward, the same bits for any thread count): [`stacked_lane_conv`], the LaneConv product
+//! `[x | A_1 x | ...] @ W_t` in cache-sized blocks, and [`lane_conv_layer`], a whole LaneConv
+//! layer (product, norms, ReLUs, `W_2`, residual) in one pass.
 
 pub mod architecture;
 pub mod csr;
