@@ -8,29 +8,17 @@ the two steps it replaced (the native row sums ``_native.csr_sum_rows`` writing 
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from typing import Callable, Dict, List
 
-import cooptraj
 import torch
 from cooptraj import _native
-from cooptraj.nn.stacked_lane_conv import LaneGraph
-
-LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]
+from lane_batch import lane_bench_setup
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--d", type=int, default=32, help="feature width (small 32, paper 256)")
-    ap.add_argument("--reps", type=int, default=10)
-    ap.add_argument("--threads", type=int, default=2)
-    args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    ds = cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
-    b = cooptraj.to_torch(ds.batch(range(64)))
-    graph = LaneGraph([b[f"lane_{r}"] for r in LANE_REL], b["lane_ctr"].shape[0])
+    args, _, graph = lane_bench_setup(__doc__)
     n, s, d, th = graph.num_nodes, graph.slots, args.d, args.threads
     g = torch.Generator().manual_seed(0)
     x, grad = torch.randn(n, d, generator=g), torch.randn(n, d, generator=g)

@@ -11,33 +11,21 @@ float64 all three, in float32 the two forms of the same sums).
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from typing import Callable, Dict, List
 
-import cooptraj
 import torch
 import torch.nn.functional as F
 from cooptraj.nn.fused_lane_layer import lane_conv_layer
 from cooptraj.nn.layers import gn
-from cooptraj.nn.stacked_lane_conv import LaneGraph, stacked_product
+from cooptraj.nn.stacked_lane_conv import stacked_product
+from lane_batch import lane_bench_setup
 from torch import Tensor
-
-LANE_REL = [f"pre{k}" for k in range(6)] + [f"suc{k}" for k in range(6)] + ["left", "right"]
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--d", type=int, default=32, help="feature width (small 32, paper 256)")
-    ap.add_argument("--reps", type=int, default=10)
-    ap.add_argument("--threads", type=int, default=2)
-    args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    ds = cooptraj.SyntheticDataset(scenes=200, generator_seed=0, mode="train")
-    b = cooptraj.to_torch(ds.batch(range(64)))
-    edges = [b[f"lane_{r}"] for r in LANE_REL]
-    graph = LaneGraph(edges, b["lane_ctr"].shape[0])
+    args, edges, graph = lane_bench_setup(__doc__)
     n, s, d = graph.num_nodes, graph.slots, args.d
     g = torch.Generator().manual_seed(0)
     x0 = torch.randn(n, d, generator=g)

@@ -18,12 +18,11 @@
 //! into `dL/dx`. Chunks and their order are those of the product, so the results are the same bit
 //! for bit for any thread count.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::{Accum, MatMut, MatRef};
 
 use crate::error::{Error, Result};
 use crate::stacked_lane_conv::{
-    backward_into, check_len, chunk_rows, each_chunk, transpose_into, Real, Stacked,
+    backward_into, check_len, chunk_rows, each_chunk, product_seq, transpose_into, Real, Stacked,
 };
 
 /// The layer's parameters after the product.
@@ -223,13 +222,11 @@ pub fn forward<T: Real>(
                     }
                 }
                 let v = &mut v[at.clone()];
-                matmul(
+                product_seq(
                     MatMut::from_row_major_slice_mut(v, rows, d),
                     Accum::Replace,
                     MatRef::from_row_major_slice(u, rows, d),
                     w2_t,
-                    T::ONE,
-                    Par::Seq,
                 );
                 let x = &x[(first_node + first) * d..][..rows * d];
                 let y = &mut y[at];
@@ -378,22 +375,18 @@ pub fn backward<T: Real>(
                 }
                 transpose_into(gv, d, gv_t);
                 // dL/dW_2 += dL/dv^T u; dL/du = dL/dv @ W_2 (into gt's rows).
-                matmul(
+                product_seq(
                     MatMut::from_row_major_slice_mut(gw2, d, d),
                     Accum::Add,
                     MatRef::from_row_major_slice(gv_t, d, rows),
                     MatRef::from_row_major_slice(u, rows, d),
-                    T::ONE,
-                    Par::Seq,
                 );
                 let gu = &mut gt[first * d..][..rows * d];
-                matmul(
+                product_seq(
                     MatMut::from_row_major_slice_mut(gu, rows, d),
                     Accum::Replace,
                     MatRef::from_row_major_slice(gv, rows, d),
                     w2,
-                    T::ONE,
-                    Par::Seq,
                 );
                 // dL/du -> dL/dt through the ReLU and GN_1.
                 for (r, g) in gu.chunks_exact_mut(d).enumerate() {

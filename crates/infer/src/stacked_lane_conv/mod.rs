@@ -151,6 +151,17 @@ impl Stacked<'_> {
     }
 }
 
+/// `dst = a @ b` (`Accum::Replace`) or `dst += a @ b` (`Accum::Add`) on the calling thread: the
+/// kernels run their threads over chunks, never inside one product.
+pub(crate) fn product_seq<T: Real>(
+    dst: MatMut<'_, T>,
+    accum: Accum,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+) {
+    matmul(dst, accum, a, b, T::ONE, Par::Seq);
+}
+
 /// `dst = src^T` for `src` row-major `[rows, cols]` (`rows = src.len() / cols`) and `dst`
 /// `[cols, rows]`, in tiles of 16 x 16 so that neither side is walked with a long stride.
 pub(crate) fn transpose_into<T: Copy>(src: &[T], cols: usize, dst: &mut [T]) {
@@ -184,13 +195,11 @@ impl Stacked<'_> {
         let rows = dst.len() / d_out.max(1);
         let z = &mut z[..rows * k];
         self.aggregate(x, k / self.slots, first, z);
-        matmul(
+        product_seq(
             MatMut::from_row_major_slice_mut(dst, rows, d_out),
             Accum::Replace,
             MatRef::from_row_major_slice(z, rows, k),
             w_t,
-            T::ONE,
-            Par::Seq,
         );
     }
 }
@@ -367,25 +376,21 @@ pub(crate) fn backward_into<T: Real>(
                 let p = MatRef::from_row_major_slice(p, rows, k);
                 if let Some(g) = gx_part.as_deref_mut() {
                     let dst = &mut g[(first - first_node) * d_in..][..rows * d_in];
-                    matmul(
+                    product_seq(
                         MatMut::from_row_major_slice_mut(dst, rows, d_in),
                         gx_accum,
                         p,
                         w,
-                        T::ONE,
-                        Par::Seq,
                     );
                 }
                 if let Some(gw) = gw_part.as_deref_mut() {
                     let xt = &mut xt[..rows * d_in];
                     transpose_into(&x[first * d_in..][..rows * d_in], d_in, xt);
-                    matmul(
+                    product_seq(
                         MatMut::from_row_major_slice_mut(gw, d_in, k),
                         Accum::Add,
                         MatRef::from_row_major_slice(xt, d_in, rows),
                         p,
-                        T::ONE,
-                        Par::Seq,
                     );
                 }
             }
