@@ -71,6 +71,10 @@ enum Command {
         /// Random seed: the same seed gives byte-identical files.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Scenario family: `default`, or `leader-event` (every AGENT follows a leader whose
+        /// future holds one brake, acceleration or lane change; README, \"Synthetic data\").
+        #[arg(long, default_value = "default", value_parser = ["default", "leader-event"])]
+        family: String,
     },
 }
 
@@ -189,9 +193,12 @@ fn main() -> ExitCode {
                 out,
             } => mcap_cmd::predict(&input, weights.as_deref(), &maps, &out),
         },
-        Command::Synth { out, scenes, seed } => {
-            synth_cmd::run(&out, scenes, seed).map_err(Into::into)
-        }
+        Command::Synth {
+            out,
+            scenes,
+            seed,
+            family,
+        } => synth_cmd::run(&out, scenes, seed, &family).map_err(Into::into),
     };
     report(result)
 }

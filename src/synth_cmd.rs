@@ -6,14 +6,17 @@ use graph_build::synth;
 
 use crate::inputs::progress_bar;
 
-/// Writes `scenes` scenes generated from `seed` into `out` and prints what was written.
-pub fn run(out: &Path, scenes: usize, seed: u64) -> graph_build::Result<()> {
+/// Writes `scenes` scenes of the scenario family named `family` generated from `seed` into
+/// `out` and prints what was written.
+pub fn run(out: &Path, scenes: usize, seed: u64, family: &str) -> graph_build::Result<()> {
+    let family = synth::Family::parse(family)?;
     let bar = progress_bar(scenes, "synth");
-    let report = synth::generate(out, scenes, seed, |_| bar.inc(1))?;
+    let report = synth::generate(out, (scenes, seed, family), |_| bar.inc(1))?;
     bar.finish_and_clear();
     println!(
-        "wrote {} scenes to {} and map {} ({} lanes)",
+        "wrote {} {} scenes to {} and map {} ({} lanes)",
         report.scenes,
+        family.name(),
         report.scene_dir.display(),
         report.map_path.display(),
         report.lanes

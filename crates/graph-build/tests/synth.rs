@@ -7,7 +7,7 @@ use graph_build::scene::{NOW_STEP, TOTAL_STEPS};
 use graph_build::{normalize, synth, MapDir, ObjectType};
 
 fn generate(dir: &std::path::Path, scenes: usize, seed: u64) -> synth::SynthReport {
-    synth::generate(dir, scenes, seed, |_| {}).unwrap()
+    synth::generate(dir, (scenes, seed, synth::Family::Default), |_| {}).unwrap()
 }
 
 fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {

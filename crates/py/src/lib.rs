@@ -244,12 +244,15 @@ fn collate(py: Python<'_>, samples: Vec<Bound<'_, PyAny>>) -> PyResult<Py<PyDict
     })
 }
 
-/// Writes a synthetic data set (`forecasting/*.csv` + `map_files/`) to `out`; returns the number
-/// of scenes written.
+/// Writes a synthetic data set (`forecasting/*.csv` + `map_files/`) of the scenario family
+/// `family` (`"default"` or `"leader-event"`) to `out`; returns the number of scenes written.
 #[pyfunction]
-fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64) -> PyResult<usize> {
+#[pyo3(signature = (out, scenes, seed, family="default"))]
+fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, family: &str) -> PyResult<usize> {
     guard(|| {
-        let report = py.detach(|| graph_build::synth::generate(&out, scenes, seed, |_| {}));
+        let family = to_py(py, graph_build::synth::Family::parse(family))?;
+        let report =
+            py.detach(|| graph_build::synth::generate(&out, (scenes, seed, family), |_| {}));
         Ok(to_py(py, report)?.scenes)
     })
 }

@@ -12,6 +12,7 @@
 //! vehicles whose future is interesting in one of these two ways: one that turns in its future,
 //! or one that follows a leader closely at the present.
 
+pub mod leader_event;
 pub mod road_network;
 pub mod traffic;
 
@@ -42,6 +43,50 @@ const FOLLOW_GAP_M: f64 = 30.0;
 /// those that follow a leader; otherwise (or when that set is empty) any vehicle.
 const AGENT_TURNING_P: f64 = 0.45;
 const AGENT_FOLLOWING_P: f64 = 0.35;
+
+/// A scenario family of the generator. Both run on the same road network of a seed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Family {
+    /// The default traffic: random exits, random hard brakes and lane changes, an AGENT that
+    /// turns or follows most of the time ([`simulate_scene`]).
+    #[default]
+    Default,
+    /// An AGENT behind a leader whose future holds one event ([`leader_event`]).
+    LeaderEvent,
+}
+
+impl Family {
+    /// The families' names, as the command line and Python spell them.
+    pub const NAMES: [&'static str; 2] = ["default", "leader-event"];
+
+    /// The family named `name` (one of [`Family::NAMES`]).
+    pub fn parse(name: &str) -> Result<Family> {
+        match name {
+            "default" => Ok(Family::Default),
+            "leader-event" => Ok(Family::LeaderEvent),
+            _ => Err(Error::InvalidArgument {
+                name: "family",
+                detail: format!("{name:?} is not one of {:?}", Family::NAMES),
+            }),
+        }
+    }
+
+    /// This family's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Default => Family::NAMES[0],
+            Family::LeaderEvent => Family::NAMES[1],
+        }
+    }
+
+    /// Scene `index` of data set `seed` of this family on `net`.
+    pub fn simulate(self, net: &RoadNetwork, seed: u64, index: usize) -> Result<Scene> {
+        match self {
+            Family::Default => Ok(simulate_scene(net, seed, index)),
+            Family::LeaderEvent => Ok(leader_event::simulate(net, seed, index, true)?.0),
+        }
+    }
+}
 
 /// What [`generate`] wrote.
 #[derive(Clone, Debug)]
@@ -85,8 +130,8 @@ pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
                 turns_in_future[k] = true;
             }
             if step == NOW_STEP {
-                follows_now[k] =
-                    traffic::leader(net, &vehicles, k).is_some_and(|(gap, _)| gap <= FOLLOW_GAP_M);
+                follows_now[k] = traffic::leader(net, &vehicles, k)
+                    .is_some_and(|(gap, _, _)| gap <= FOLLOW_GAP_M);
             }
         }
         traffic::step(net, &mut vehicles, &mut rng);
@@ -104,7 +149,20 @@ pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
         rng.random_range(0..n)
     };
     let av = (agent + 1 + rng.random_range(0..n - 1)) % n;
+    assemble(index, &xy, n, (agent, av), None, &mut rng)
+}
 
+/// The scene of simulated positions `xy` (`[n vehicles][TOTAL_STEPS]`): AGENT and AV first, the
+/// others in index order, each other track entering late or leaving early at random, except
+/// `always_seen` (observed at every step).
+fn assemble(
+    index: usize,
+    xy: &[[f64; 2]],
+    n: usize,
+    (agent, av): (usize, usize),
+    always_seen: Option<usize>,
+    rng: &mut impl Rng,
+) -> Scene {
     // Track order: AGENT, AV (id 0...0), then the others by id.
     let mut order = vec![agent, av];
     order.extend((0..n).filter(|&k| k != agent && k != av));
@@ -130,7 +188,7 @@ pub fn simulate_scene(net: &RoadNetwork, seed: u64, index: usize) -> Scene {
             .push(TrackId(format!("00000000-0000-0000-0000-{id:012}")));
         scene.object_types.push(kind);
         // Others may enter the sensor range late or leave it early.
-        let (first, last) = if kind == ObjectType::Others {
+        let (first, last) = if kind == ObjectType::Others && always_seen != Some(k) {
             let first = if rng.random_bool(0.25) {
                 rng.random_range(1..45)
             } else {
@@ -163,13 +221,12 @@ fn is_turning(net: &RoadNetwork, v: &Vehicle) -> bool {
     matches!(v.place, Place::Connector { connector } if net.connectors[connector].turn != TurnDirection::None)
 }
 
-/// Writes `scenes` scenes and their map under `out`; calls `on_scene(i)` after each scene.
-/// Stale numbered CSVs and other synthetic maps left in the output folders are removed, so the
-/// folder always holds exactly one data set.
+/// Writes `scenes` scenes of `family` and their map under `out`; calls `on_scene(i)` after each
+/// scene. Stale numbered CSVs and other synthetic maps left in the output folders are removed, so
+/// the folder always holds exactly one data set.
 pub fn generate(
     out: &Path,
-    scenes: usize,
-    seed: u64,
+    (scenes, seed, family): (usize, u64, Family),
     mut on_scene: impl FnMut(usize),
 ) -> Result<SynthReport> {
     if scenes == 0 {
@@ -197,7 +254,7 @@ pub fn generate(
             .is_some_and(|i| i >= scenes)
     })?;
     for index in 0..scenes {
-        let scene = simulate_scene(&net, seed, index);
+        let scene = family.simulate(&net, seed, index)?;
         let path = scene_dir.join(format!("{}.csv", scene.name));
         write_atomic(&path, csv::write_scene(&scene).as_bytes())?;
         on_scene(index);

@@ -87,6 +87,9 @@ pub struct Vehicle {
     pub v_desired: f64,
     /// Remaining hard-braking time, seconds, and its deceleration, m/s^2.
     pub braking: (f64, f64),
+    /// Remaining time of a forced acceleration, seconds, and its acceleration, m/s^2 (the
+    /// leader-event family's acceleration event; zero otherwise).
+    pub boost: (f64, f64),
 }
 
 /// Picks an exit of `road` at random and the lane that leads to it. With `keep_lane`, only exits
@@ -146,6 +149,7 @@ pub fn spawn(net: &RoadNetwork, count: usize, rng: &mut impl Rng) -> Vec<Vehicle
             v,
             v_desired,
             braking: (0.0, 0.0),
+            boost: (0.0, 0.0),
         });
     }
     vehicles
@@ -167,15 +171,29 @@ fn element(v: &Vehicle) -> (bool, usize, usize) {
     }
 }
 
-/// Distance to the leader along the vehicle's path and the leader's speed, if one is within
-/// 80 m.
-pub(super) fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Option<(f64, f64)> {
+/// Whether a vehicle is changing lanes.
+pub(super) fn changing_lanes(v: &Vehicle) -> bool {
+    matches!(v.place, Place::Road { from_lane, target_lane, .. } if from_lane != target_lane)
+}
+
+/// Whether two vehicles are on the same road in the same lane (rounded lane coordinate).
+pub(super) fn same_lane(a: &Vehicle, b: &Vehicle) -> bool {
+    matches!(a.place, Place::Road { .. }) && element(a) == element(b)
+}
+
+/// Distance to the leader along the vehicle's path, the leader's speed and its index, if one is
+/// within 80 m.
+pub(super) fn leader(
+    net: &RoadNetwork,
+    vehicles: &[Vehicle],
+    me: usize,
+) -> Option<(f64, f64, usize)> {
     let v = &vehicles[me];
     let here = element(v);
-    let mut best: Option<(f64, f64)> = None;
-    let mut consider = |gap: f64, speed: f64| {
-        if (0.0..80.0).contains(&gap) && best.is_none_or(|(g, _)| gap < g) {
-            best = Some((gap, speed));
+    let mut best: Option<(f64, f64, usize)> = None;
+    let mut consider = |gap: f64, speed: f64, k: usize| {
+        if (0.0..80.0).contains(&gap) && best.is_none_or(|(g, _, _)| gap < g) {
+            best = Some((gap, speed, k));
         }
     };
     // Remaining length of the current element, and the next elements along the route.
@@ -196,12 +214,12 @@ pub(super) fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Opti
             continue;
         }
         if element(u) == here && u.s_m > v.s_m {
-            consider(u.s_m - v.s_m, u.v);
+            consider(u.s_m - v.s_m, u.v, k);
             continue;
         }
         match u.place {
             Place::Connector { connector } if Some(connector) == exit => {
-                consider(rest + u.s_m, u.v)
+                consider(rest + u.s_m, u.v, k)
             }
             // Another connector merging into the same lane: whoever is closer to the merge
             // point leads.
@@ -210,7 +228,7 @@ pub(super) fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Opti
             {
                 let their_rest = net.connectors[connector].len_m() - u.s_m;
                 if their_rest < rest {
-                    consider(rest - their_rest, u.v);
+                    consider(rest - their_rest, u.v, k);
                 }
             }
             Place::Road { road, .. } => {
@@ -221,7 +239,7 @@ pub(super) fn leader(net: &RoadNetwork, vehicles: &[Vehicle], me: usize) -> Opti
                         None => rest,
                     };
                     if road == r && lane.round() as usize == l {
-                        consider(ahead + u.s_m, u.v);
+                        consider(ahead + u.s_m, u.v, k);
                     }
                 }
             }
@@ -243,8 +261,20 @@ fn idm(v: f64, v0: f64, lead: Option<(f64, f64)>) -> f64 {
     (IDM_ACCEL * (free - interaction)).max(-MAX_DECEL)
 }
 
-/// Advances every vehicle by one step of [`DT_S`].
+/// Advances every vehicle by one step of [`DT_S`], with random hard brakes and discretionary
+/// lane changes.
 pub fn step(net: &RoadNetwork, vehicles: &mut [Vehicle], rng: &mut impl Rng) {
+    step_with(net, vehicles, rng, true);
+}
+
+/// [`step`]; without `random_events`, no vehicle brakes hard or changes lanes at random (the
+/// leader-event family, whose only event is its leader's).
+pub(super) fn step_with(
+    net: &RoadNetwork,
+    vehicles: &mut [Vehicle],
+    rng: &mut impl Rng,
+    random_events: bool,
+) {
     let accel: Vec<f64> = (0..vehicles.len())
         .map(|k| {
             let v = &vehicles[k];
@@ -263,9 +293,11 @@ pub fn step(net: &RoadNetwork, vehicles: &mut [Vehicle], rng: &mut impl Rng) {
                 }
                 _ => v.v_desired,
             };
-            let a = idm(v.v, v0, leader(net, vehicles, k));
+            let a = idm(v.v, v0, leader(net, vehicles, k).map(|(g, s, _)| (g, s)));
             if v.braking.0 > 0.0 {
                 a.min(-v.braking.1)
+            } else if v.boost.0 > 0.0 {
+                a.max(v.boost.1)
             } else {
                 a
             }
@@ -274,17 +306,66 @@ pub fn step(net: &RoadNetwork, vehicles: &mut [Vehicle], rng: &mut impl Rng) {
     for (v, a) in vehicles.iter_mut().zip(accel) {
         if v.braking.0 > 0.0 {
             v.braking.0 -= DT_S;
-        } else if rng.random_bool(BRAKE_PROBABILITY) {
+        } else if random_events && rng.random_bool(BRAKE_PROBABILITY) {
             v.braking = (rng.random_range(1.0..2.5), rng.random_range(3.0..6.0));
+        }
+        if v.boost.0 > 0.0 {
+            v.boost.0 -= DT_S;
         }
         v.v = (v.v + a * DT_S).max(0.0);
         v.s_m += v.v * DT_S;
-        advance_place(net, v, rng);
+        advance_place(net, v, rng, random_events);
     }
 }
 
+/// The other lane of `v`'s road and an exit from it, if `v` is on a road, not changing lanes,
+/// and the road leaves room for a lane change after `ahead_m` more metres.
+fn other_lane_exit(net: &RoadNetwork, v: &Vehicle, ahead_m: f64) -> Option<(usize, usize)> {
+    let Place::Road {
+        road,
+        from_lane,
+        target_lane,
+        ..
+    } = v.place
+    else {
+        return None;
+    };
+    let room = net.roads[road].len_m - v.s_m - ahead_m >= lane_change_room_m(v.v.max(3.0));
+    if from_lane != target_lane || !room {
+        return None;
+    }
+    let other = 1 - from_lane;
+    let exit = *net.roads[road]
+        .exits
+        .iter()
+        .find(|&&e| net.connectors[e].from.1 == other)?;
+    Some((other, exit))
+}
+
+/// Whether `v` could start a lane change out of its lane after `ahead_m` more metres.
+pub(super) fn lane_change_fits(net: &RoadNetwork, v: &Vehicle, ahead_m: f64) -> bool {
+    other_lane_exit(net, v, ahead_m).is_some()
+}
+
+/// Starts a lane change of `v` into the other lane of its road, towards an exit from that lane,
+/// if it is on a road, not changing lanes, and the road has room for the change; returns whether
+/// it did.
+pub(super) fn start_lane_change(net: &RoadNetwork, v: &mut Vehicle) -> bool {
+    let Some((other, e)) = other_lane_exit(net, v, 0.0) else {
+        return false;
+    };
+    if let Place::Road {
+        target_lane, exit, ..
+    } = &mut v.place
+    {
+        *target_lane = other;
+        *exit = e;
+    }
+    true
+}
+
 /// Lane changes and transitions between roads and connectors.
-fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng) {
+fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng, random_events: bool) {
     loop {
         match &mut v.place {
             Place::Road {
@@ -303,7 +384,11 @@ fn advance_place(net: &RoadNetwork, v: &mut Vehicle, rng: &mut impl Rng) {
                 } else {
                     // A discretionary change, if the chosen exit allows the other lane too.
                     let room = net.roads[*road].len_m - v.s_m >= lane_change_room_m(v.v);
-                    if room && v.v > 3.0 && rng.random_bool(LANE_CHANGE_PROBABILITY) {
+                    if random_events
+                        && room
+                        && v.v > 3.0
+                        && rng.random_bool(LANE_CHANGE_PROBABILITY)
+                    {
                         let other = 1 - *target_lane;
                         if let Some(&e) = net.roads[*road].exits.iter().find(|&&e| {
                             net.connectors[e].from.1 == other

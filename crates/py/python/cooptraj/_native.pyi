@@ -51,9 +51,10 @@ def gemm_gflops(m: int, n: int, k: int, runs: int) -> float:
     """faer's GEMM rate, GFLOP/s, for ``[m, k] x [k, n]`` on one thread."""
 
 def collate(samples: Sequence[Dict[str, Any]]) -> Dict[str, Any]: ...
-def synth(out: str, scenes: int, seed: int) -> int:
-    """Writes ``scenes`` synthetic scenes of ``seed`` (``forecasting/*.csv`` + ``map_files/``)
-    into ``out``, in place (not atomic as a whole); returns the number written."""
+def synth(out: str, scenes: int, seed: int, family: str = "default") -> int:
+    """Writes ``scenes`` synthetic scenes of ``seed`` and the scenario ``family`` (``"default"``
+    or ``"leader-event"``; another name raises ``ArgumentError``) (``forecasting/*.csv`` +
+    ``map_files/``) into ``out``, in place (not atomic as a whole); returns the number written."""
 
 def csr_sum_rows(
     ptr: "np.ndarray", cols: "np.ndarray", x: "np.ndarray", out: "np.ndarray", threads: int

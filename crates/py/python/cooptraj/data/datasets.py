@@ -257,9 +257,10 @@ class SyntheticDataset(ArgoverseDataset):
     """The synthetic twin: scenes from the generator (``cooptraj synth``).
 
     With ``root`` holding a generated data set (``root/forecasting/*.csv`` and
-    ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes with
-    ``generator_seed`` on first use into a cache folder keyed by those two, the generator format
-    and the cooptraj version (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a
+    ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes of the
+    scenario ``family`` (``"default"``, or ``"leader-event"``: every AGENT behind a leader whose
+    future holds one event; README, ``cooptraj synth``) with ``generator_seed`` on first use into a
+    cache folder keyed by those three, the generator format and the cooptraj version (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a
     per-user folder in the temp folder. Generation writes a temporary folder and renames it into
     place when complete, so an interrupted run is never taken for a data set and concurrent
     processes agree on one folder. The same seed always gives the same files.
@@ -275,10 +276,11 @@ class SyntheticDataset(ArgoverseDataset):
         *,
         scenes: int = 100,
         generator_seed: int = 0,
+        family: str = "default",
         **kwargs: Any,
     ) -> None:
         if root is None:
-            root = _generate_cached(int(scenes), int(generator_seed))
+            root = _generate_cached(int(scenes), int(generator_seed), family)
         root = Path(root)
         super().__init__(root / "forecasting", root / "map_files", **kwargs)
 

@@ -1,5 +1,5 @@
 """The cache of generated data sets behind :class:`~cooptraj.SyntheticDataset`: one folder per
-(scenes, generator seed, generator format, cooptraj version), generated into a temporary folder
+(scenes, generator seed, scenario family, generator format, cooptraj version), generated into a temporary folder
 and renamed into place when complete (a marker file written last), so that no reader ever sees a
 partial data set; temporary folders of dead generators on this host are removed."""
 
@@ -18,7 +18,7 @@ from typing import Any, Dict, Mapping, Optional, Union
 from .. import _native
 from ..errors import DataIOError
 
-__all__ = ["SYNTH_FORMAT_VERSION", "synth_cache_folder"]
+__all__ = ["FAMILIES", "SYNTH_FORMAT_VERSION", "synth_cache_folder"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -31,13 +31,20 @@ _SYNTH_PREFIX = "cooptraj-synth-"
 _TMP_INFIX = ".tmp-"
 
 
-def _synth_key(scenes: int, generator_seed: int) -> Dict[str, Any]:
-    return {
+#: The generator's scenario families (``cooptraj synth --family``).
+FAMILIES = ("default", "leader-event")
+
+
+def _synth_key(scenes: int, generator_seed: int, family: str = "default") -> Dict[str, Any]:
+    key: Dict[str, Any] = {
         "format": SYNTH_FORMAT_VERSION,
         "cooptraj": _native.__version__,
         "scenes": scenes,
         "seed": generator_seed,
     }
+    if family != "default":  # the default family's key (and folder) is the one before families
+        key["family"] = family
+    return key
 
 
 def _default_cache() -> Path:
@@ -65,15 +72,29 @@ def _default_cache() -> Path:
     return folder
 
 
-def synth_cache_folder(scenes: int, generator_seed: int, cache: Optional[PathLike] = None) -> Path:
+def synth_cache_folder(
+    scenes: int,
+    generator_seed: int,
+    cache: Optional[PathLike] = None,
+    *,
+    family: str = "default",
+) -> Path:
     """The folder :class:`SyntheticDataset` generates ``scenes`` scenes of ``generator_seed``
-    into: ``cooptraj-synth-v<format>-<cooptraj version>-scenes<N>-seed<S>`` under ``cache``
-    (default ``$COOPTRAJ_CACHE``, else a per-user folder in the temp folder)."""
-    k = _synth_key(int(scenes), int(generator_seed))
+    and ``family`` into: ``cooptraj-synth-v<format>-<cooptraj version>-scenes<N>-seed<S>`` (and
+    ``-<family>`` for a family other than ``"default"``) under ``cache`` (default
+    ``$COOPTRAJ_CACHE``, else a per-user folder in the temp folder)."""
+    _check_family(family)
+    k = _synth_key(int(scenes), int(generator_seed), family)
     root = Path(cache) if cache is not None else _default_cache()
+    tail = "" if family == "default" else f"-{family}"
     return root / (
-        f"{_SYNTH_PREFIX}v{k['format']}-{k['cooptraj']}-scenes{k['scenes']}-seed{k['seed']}"
+        f"{_SYNTH_PREFIX}v{k['format']}-{k['cooptraj']}-scenes{k['scenes']}-seed{k['seed']}{tail}"
     )
+
+
+def _check_family(family: str) -> None:
+    if family not in FAMILIES:
+        raise ValueError(f"family must be one of {FAMILIES}, not {family!r}")
 
 
 def _is_complete(folder: Path, key: Mapping[str, Any]) -> bool:
@@ -112,12 +133,12 @@ def _remove_dead_temps(cache: Path) -> None:
             pass
 
 
-def _generate_cached(scenes: int, generator_seed: int) -> Path:
+def _generate_cached(scenes: int, generator_seed: int, family: str = "default") -> Path:
     """Generates into a temporary folder next to the target and renames it into place when
     complete, so that no reader ever sees a partial data set. When another process wins the
     race, its folder is used and this one's is discarded."""
-    final = synth_cache_folder(scenes, generator_seed)
-    key = _synth_key(scenes, generator_seed)
+    final = synth_cache_folder(scenes, generator_seed, family=family)
+    key = _synth_key(scenes, generator_seed, family)
     if _is_complete(final, key):
         return final
     cache = final.parent
@@ -137,7 +158,7 @@ def _generate_cached(scenes: int, generator_seed: int) -> Path:
         tempfile.mkdtemp(prefix=f".{final.name}{_TMP_INFIX}{_host()}-{os.getpid()}-", dir=cache)
     )
     try:
-        written = _native.synth(os.fspath(tmp), scenes, generator_seed)
+        written = _native.synth(os.fspath(tmp), scenes, generator_seed, family)
         if written != scenes:
             raise DataIOError(f"{tmp}: the generator wrote {written} of {scenes} scenes")
         (tmp / _SYNTH_MARKER).write_text(json.dumps(key))
