@@ -224,4 +224,33 @@ fn cli_summary_and_synth() {
         .unwrap();
     assert!(out.status.success());
     assert_eq!(String::from_utf8(out.stdout).unwrap().lines().count(), 4);
+
+    // The leader-event family, and an unknown one refused by name.
+    let out = Command::new(exe)
+        .args([
+            "synth",
+            "--scenes",
+            "2",
+            "--family",
+            "leader-event",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8(out.stdout)
+        .unwrap()
+        .contains("2 leader-event scenes"));
+    let out = Command::new(exe)
+        .args(["synth", "--scenes", "2", "--family", "leader", "--out"])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("--family") && err.contains("leader-event"),
+        "{err}"
+    );
 }

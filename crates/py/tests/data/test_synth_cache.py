@@ -16,6 +16,7 @@ import cooptraj
 import pytest
 from cooptraj import _native
 from cooptraj.data import synth_cache
+from cooptraj.errors import ArgumentError
 
 
 def root_of(ds: cooptraj.SyntheticDataset) -> Path:
@@ -107,24 +108,30 @@ def test_cache_folder_is_keyed_by_every_setting(
     real = _native.synth
     calls = []
 
-    def counted(out: str, scenes: int, seed: int) -> int:
-        calls.append((scenes, seed))
-        return real(out, scenes, seed)
+    def counted(out: str, scenes: int, seed: int, family: str = "default") -> int:
+        calls.append((scenes, seed, family))
+        return real(out, scenes, seed, family)
 
     monkeypatch.setattr(_native, "synth", counted)
     base = cooptraj.SyntheticDataset(scenes=2, generator_seed=1)
-    same = cooptraj.SyntheticDataset(scenes=2, generator_seed=1)
-    assert calls == [(2, 1)], "the same settings reuse the folder"
+    same = cooptraj.SyntheticDataset(scenes=2, generator_seed=1, family="default")
+    assert calls == [(2, 1, "default")], "the same settings reuse the folder"
+    # The default family's folder is named as before families existed.
+    assert root_of(base).name.endswith("-scenes2-seed1")
     assert same.scene_paths == base.scene_paths
 
     roots = {root_of(base)}
     roots.add(root_of(cooptraj.SyntheticDataset(scenes=3, generator_seed=1)))
     roots.add(root_of(cooptraj.SyntheticDataset(scenes=2, generator_seed=2)))
+    leader = cooptraj.SyntheticDataset(scenes=2, generator_seed=1, family="leader-event")
+    assert root_of(leader).name.endswith("-scenes2-seed1-leader-event")
+    assert calls[-1] == (2, 1, "leader-event")
+    roots.add(root_of(leader))
     monkeypatch.setattr(synth_cache, "SYNTH_FORMAT_VERSION", synth_cache.SYNTH_FORMAT_VERSION + 1)
     newer = cooptraj.SyntheticDataset(scenes=2, generator_seed=1)
     roots.add(root_of(newer))
-    assert len(calls) == 4, "another scene count, seed or generator format generates anew"
-    assert len(roots) == 4 and {p.parent for p in roots} == {cache}
+    assert len(calls) == 5, "another scene count, seed, family or format generates anew"
+    assert len(roots) == 5 and {p.parent for p in roots} == {cache}
     assert len(newer) == 2 and newer.scene_paths != base.scene_paths
     assert sorted(p.name for p in cache.iterdir()) == sorted(p.name for p in roots)
 
@@ -144,3 +151,10 @@ def test_default_cache_is_per_user(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     mine.symlink_to(tmp_path / "elsewhere")
     with pytest.raises(cooptraj.DataIOError, match="not a folder owned by this user"):
         cooptraj.SyntheticDataset(scenes=1, generator_seed=3)
+
+
+def test_an_unknown_family_is_an_error_naming_it(cache: Path) -> None:
+    with pytest.raises(ValueError, match="family must be one of"):
+        cooptraj.SyntheticDataset(scenes=2, family="leader")
+    with pytest.raises(ArgumentError, match="family"):
+        _native.synth(os.fspath(cache / "x"), 2, 0, "leader")

@@ -6,6 +6,7 @@ outputs; byte equality of two runs; the sweep grids of SPEC 7 counted by hand.""
 from __future__ import annotations
 
 import csv
+import json
 import math
 import subprocess
 import sys
@@ -243,6 +244,21 @@ def test_synthetic_scenes(
     assert len(list(out.glob("scene_*.png"))) == 1
     printed = capsys.readouterr().out
     assert "VI " in printed and "of 3 scenes evaluated" in printed
+
+
+def test_leader_event_family_is_evaluated_and_recorded(
+    ckpt: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "out"
+    args = [str(ckpt), "--synthetic", "2", "--generator-seed", "4", "--family", "leader-event"]
+    args += ["--threads", "1", "--out", str(out), "--no-sweeps", "--plot-scenes", "0"]
+    assert main(args) == 0
+    info = json.loads((out / "eval.json").read_text())
+    assert info["family"] == "leader-event" and info["synthetic"] == 2
+    assert [p.name for p in (tmp_path / "cache").iterdir()][0].endswith("-seed4-leader-event")
+    rows = _read_csv(out / "table.csv")
+    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:])
 
 
 def test_device_cuda_without_cuda_exits_1_naming_it(

@@ -243,3 +243,28 @@ def test_bad_input_fails_before_training(
     # the command line reports the error and exits 2
     assert main(["--data", str(missing), "--maps", str(MAPS), "--out", str(tmp_path / "x")]) == 2
     assert str(missing) in capsys.readouterr().err
+
+
+def test_family_picks_the_generated_scenes_of_train_and_validation(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--family`` generates that scenario family for ``--synthetic`` and, unless
+    ``--val-family`` says otherwise, for ``--val-synthetic``; the resolved arguments record it."""
+    from cooptraj.train.cli import prepare
+
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    base = ["--preset", "tiny", "--synthetic", "3", "--val-synthetic", "2", "--steps", "1"]
+    base += ["--batch-size", "2"]
+    base += ["--out", str(tmp_path / "run"), "--no-progress"]
+    spec = prepare([*base, "--family", "leader-event"])
+    assert spec.args["family"] == "leader-event" and spec.args["val_family"] is None
+    assert spec.val_folder is not None
+    assert Path(spec.train_folder.scenes).parent.name.endswith("-seed0-leader-event")
+    assert Path(spec.val_folder.scenes).parent.name.endswith("-seed1-leader-event")
+    mixed = prepare([*base, "--family", "leader-event", "--val-family", "default"])
+    assert mixed.val_folder is not None
+    assert Path(mixed.val_folder.scenes).parent.name.endswith("-scenes2-seed1")
+    plain = prepare(base)
+    assert Path(plain.train_folder.scenes).parent.name.endswith("-scenes3-seed0")
+    with pytest.raises(SystemExit):
+        prepare([*base, "--family", "leader"])

@@ -259,11 +259,12 @@ class SyntheticDataset(ArgoverseDataset):
     With ``root`` holding a generated data set (``root/forecasting/*.csv`` and
     ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes of the
     scenario ``family`` (``"default"``, or ``"leader-event"``: every AGENT behind a leader whose
-    future holds one event; README, ``cooptraj synth``) with ``generator_seed`` on first use into a
-    cache folder keyed by those three, the generator format and the cooptraj version (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a
-    per-user folder in the temp folder. Generation writes a temporary folder and renames it into
-    place when complete, so an interrupted run is never taken for a data set and concurrent
-    processes agree on one folder. The same seed always gives the same files.
+    future holds one event; README, ``cooptraj synth``) with ``generator_seed`` on first use into
+    a cache folder keyed by those three, the generator format and the cooptraj version
+    (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a per-user folder in the temp
+    folder. Generation writes a temporary folder and renames it into place when complete, so an
+    interrupted run is never taken for a data set and concurrent processes agree on one folder.
+    The same seed always gives the same files.
 
     Keyword arguments are those of :class:`ArgoverseDataset`, with the same bounds (``beta`` in
     [0, 4], thetas in [0, 1]). Generated coordinates (a few km) lie well inside the accepted

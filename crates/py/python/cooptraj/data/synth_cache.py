@@ -1,7 +1,8 @@
 """The cache of generated data sets behind :class:`~cooptraj.SyntheticDataset`: one folder per
-(scenes, generator seed, scenario family, generator format, cooptraj version), generated into a temporary folder
-and renamed into place when complete (a marker file written last), so that no reader ever sees a
-partial data set; temporary folders of dead generators on this host are removed."""
+(scenes, generator seed, scenario family, generator format, cooptraj version), generated into a
+temporary folder and renamed into place when complete (a marker file written last), so that no
+reader ever sees a partial data set; temporary folders of dead generators on this host are
+removed."""
 
 from __future__ import annotations
 

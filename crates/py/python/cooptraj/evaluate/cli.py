@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
 from .. import _native
 from ..atomic_io import write_text_atomic
+from ..data.synth_cache import FAMILIES
 from ..errors import ArgumentError
 from ..provenance import portable_path
 from .configs import (
@@ -52,6 +53,12 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--maps", type=Path, help="folder of Argoverse vector map XMLs")
     p.add_argument("--synthetic", type=int, metavar="N", help="evaluate N synthetic scenes")
     p.add_argument("--generator-seed", type=int, default=0, metavar="S")
+    p.add_argument(
+        "--family",
+        choices=FAMILIES,
+        default="default",
+        help="scenario family of --synthetic (README, 'cooptraj synth')",
+    )
     p.add_argument("--out", type=Path, required=True, help="output folder (created)")
     p.add_argument("--batch-size", type=int, default=32)
     p.add_argument(
@@ -138,6 +145,7 @@ def _eval_json(
         "maps": path(args.maps),
         "synthetic": args.synthetic,
         "generator_seed": args.generator_seed if args.synthetic is not None else None,
+        "family": args.family if args.synthetic is not None else None,
         "seed": args.seed,
         "epoch": 0,
         "device": args.device,
@@ -159,7 +167,9 @@ def _eval_json(
 
 def run(args: argparse.Namespace) -> int:
     """Evaluates, writes every output and prints the table; raises on bad inputs."""
-    source = DataSource(args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes)
+    source = DataSource(
+        args.data, args.maps, args.synthetic, args.generator_seed, args.max_scenes, args.family
+    )
     source.check()
     for path in (args.model, args.baseline):  # every input is checked before torch loads
         if path is not None:

@@ -103,7 +103,8 @@ def beta_sweep_configs() -> List[EvalConfig]:
 @dataclass(frozen=True)
 class DataSource:
     """Where the scenes come from: Argoverse-format ``data`` + ``maps`` folders, or
-    ``synthetic`` scenes of the generator with ``generator_seed``. ``max_scenes`` keeps the
+    ``synthetic`` scenes of the generator with ``generator_seed`` and scenario ``family``
+    (``"default"`` or ``"leader-event"``). ``max_scenes`` keeps the
     first scenes (in the dataset's index order, i.e. sorted file names)."""
 
     data: Optional[Path] = None
@@ -111,6 +112,7 @@ class DataSource:
     synthetic: Optional[int] = None
     generator_seed: int = 0
     max_scenes: Optional[int] = None
+    family: str = "default"
 
     def check(self) -> None:
         """Raises ``FileNotFoundError`` naming the first input folder that does not exist."""
@@ -132,7 +134,10 @@ class DataSource:
         )
         if self.synthetic is not None:
             return SyntheticDataset(
-                scenes=self.synthetic, generator_seed=self.generator_seed, **kwargs
+                scenes=self.synthetic,
+                generator_seed=self.generator_seed,
+                family=self.family,
+                **kwargs,
             )
         assert self.data is not None and self.maps is not None
         return ArgoverseDataset(os.fspath(self.data), os.fspath(self.maps), **kwargs)

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from .. import _native
+from ..data.synth_cache import FAMILIES
 from ..errors import ArgumentError, CooptrajError
 from ..nn.config import PRESETS, ModelConfig, config_from_preset
 from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
@@ -49,10 +50,12 @@ DEFAULTS: Dict[str, Any] = dict(
     maps=None,
     synthetic=None,
     generator_seed=0,
+    family="default",
     val_data=None,
     val_maps=None,
     val_synthetic=None,
     val_generator_seed=1,
+    val_family=None,  # --family's
     val_split=None,
     val_seed=0,
     stop_at=None,
@@ -65,8 +68,16 @@ _PER_INVOCATION = ("resume", "stop_at", "debug_dir", "progress")
 _FIXED = ("seed", "batch_size", "lr", "steps", "val_split", "val_seed")
 #: Argument groups taken as a whole: from the command line if any of them is given there.
 _GROUPS = (
-    ("data", "maps", "synthetic", "generator_seed"),
-    ("val_data", "val_maps", "val_synthetic", "val_generator_seed", "val_split", "val_seed"),
+    ("data", "maps", "synthetic", "generator_seed", "family"),
+    (
+        "val_data",
+        "val_maps",
+        "val_synthetic",
+        "val_generator_seed",
+        "val_family",
+        "val_split",
+        "val_seed",
+    ),
     ("preset", "config", "baseline"),
 )
 
@@ -109,12 +120,22 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--maps", metavar="DIR", help="folder of the vector map XMLs")
     d.add_argument("--synthetic", type=int, metavar="N", help="N generated scenes instead")
     d.add_argument("--generator-seed", type=int, metavar="S", help="seed of --synthetic")
+    d.add_argument(
+        "--family",
+        choices=FAMILIES,
+        help="scenario family of --synthetic (default 'default'; README, 'cooptraj synth')",
+    )
     v = p.add_argument_group("validation")
     v.add_argument("--val-data", metavar="DIR", help="validation scene folder")
     v.add_argument("--val-maps", metavar="DIR", help="its map folder (default --maps)")
     v.add_argument("--val-synthetic", type=int, metavar="N", help="N generated scenes")
     v.add_argument(
         "--val-generator-seed", type=int, metavar="S", help="seed of --val-synthetic (default 1)"
+    )
+    v.add_argument(
+        "--val-family",
+        choices=FAMILIES,
+        help="scenario family of --val-synthetic (default --family)",
     )
     v.add_argument("--val-split", type=float, metavar="F", help="validate on F of --data")
     v.add_argument(
@@ -236,7 +257,7 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
 
     # The data, and the validation scenes.
     train_folder = SceneFolder.from_args(
-        a["data"], a["maps"], a["synthetic"], a["generator_seed"], "--"
+        a["data"], a["maps"], (a["synthetic"], a["generator_seed"], a["family"]), "--"
     )
     train_dataset = train_folder.training_dataset(a["seed"], config.baseline)
     n = len(train_dataset)
@@ -251,8 +272,9 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
         val_folder = train_folder
     elif a["val_data"] is not None or a["val_synthetic"] is not None:
         maps = a["val_maps"] if a["val_maps"] is not None else a["maps"]
+        val_family = a["val_family"] if a["val_family"] is not None else a["family"]
         val_folder = SceneFolder.from_args(
-            a["val_data"], maps, a["val_synthetic"], a["val_generator_seed"], "--val-"
+            a["val_data"], maps, (a["val_synthetic"], a["val_generator_seed"], val_family), "--val-"
         )
         val_pool = list(range(len(val_folder.dataset(mode="eval"))))
     val_indices = fixed_subset(val_pool, a["val_scenes"], a["val_seed"])

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Any, Dict, Iterator, List, Optional, Sequence
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -48,18 +48,21 @@ class SceneFolder:
         cls,
         data: Optional[str],
         maps: Optional[str],
-        synthetic: Optional[int],
-        generator_seed: int,
+        generated: Tuple[Optional[int], int, str],
         flag: str,
     ) -> "SceneFolder":
-        """``--data DIR --maps DIR`` or ``--synthetic N --generator-seed S`` (``flag`` is the
-        prefix used in messages: ``--`` or ``--val-``)."""
+        """``--data DIR --maps DIR`` or ``--synthetic N --generator-seed S --family F``
+        (``generated`` is ``(N, S, F)``; ``flag`` is the prefix used in messages: ``--`` or
+        ``--val-``)."""
+        synthetic, generator_seed, family = generated
         if data is not None and synthetic is not None:
             raise DataError(f"give {flag}data or {flag}synthetic, not both")
         if synthetic is not None:
             if synthetic < 1:
                 raise DataError(f"{flag}synthetic must be >= 1, got {synthetic}")
-            root = SyntheticDataset(scenes=synthetic, generator_seed=generator_seed).root
+            root = SyntheticDataset(
+                scenes=synthetic, generator_seed=generator_seed, family=family
+            ).root
             return cls(os.fspath(root / "forecasting"), os.fspath(root / "map_files"))
         if data is None:
             raise DataError(f"no data: give {flag}data DIR {flag}maps DIR or {flag}synthetic N")
