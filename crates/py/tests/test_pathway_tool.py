@@ -1,4 +1,5 @@
-"""``tools/pathway.py``: paired gaps, intervals and the verdict on hand-made per-scene tables."""
+"""``tools/pathway.py``: paired gaps, intervals and the verdict on hand-made per-scene tables;
+``tools/pathway_ablation.py``: what its cut removes, and only that."""
 
 from __future__ import annotations
 
@@ -48,3 +49,30 @@ def test_the_verdict_holds_only_when_every_condition_does(tmp_path: Path) -> Non
     # 20 % below I but not below II: does not hold.
     not_ii = [[2.0, 1.5, 1.6 + 0.001 * k] for k in range(10)]
     assert pathway.main([str(_write(tmp_path / "c.csv", not_ii))]) == 1
+
+
+def test_the_ablation_cuts_only_the_trajectory_pathway() -> None:
+    import cooptraj
+    import torch
+    from cooptraj import _native
+
+    tool = REPO / "tools" / "pathway_ablation.py"
+    ablation_spec = importlib.util.spec_from_file_location("ablation", tool)
+    assert ablation_spec is not None and ablation_spec.loader is not None
+    ablation = importlib.util.module_from_spec(ablation_spec)
+    ablation_spec.loader.exec_module(ablation)
+    ds = cooptraj.SyntheticDataset(
+        scenes=2, generator_seed=5, family="leader-event", mode="eval", theta_gt=1.0, theta_type=1.0
+    )
+    b = cooptraj.to_torch(ds.batch([0, 1]))
+    cut = ablation.cut_trajectories(b)
+    traj = b["actor_kind"] == _native.TRAJECTORY_KIND
+    assert traj.any() and (~traj).any()
+    now = _native.NOW_STEP
+    assert torch.equal(cut["actor_seq"][~traj], b["actor_seq"][~traj])
+    assert torch.equal(cut["actor_seq"][traj, :, : now + 1], b["actor_seq"][traj, :, : now + 1])
+    assert b["actor_seq"][traj, :, now + 1 :].abs().sum() > 0
+    assert cut["actor_seq"][traj, :, now + 1 :].abs().sum() == 0
+    assert b["edge_t2a"].shape[1] > 0 and cut["edge_t2a"].shape == (2, 0)
+    assert cut["edge_t2l"].shape == (2, 0) and cut["edge_t2l_attr"].shape[0] == 0
+    assert torch.equal(cut["edge_a2a"], b["edge_a2a"])
