@@ -35,8 +35,8 @@ def test_interrupted_generation_is_not_taken_as_complete(
 ) -> None:
     real = _native.synth
 
-    def dies_midway(out: str, scenes: int, seed: int) -> int:
-        real(out, 1, seed)  # forecasting/ and map_files/ exist, one scene of three written
+    def dies_midway(out: str, scenes: int, seed: int, family: str = "default") -> int:
+        real(out, 1, seed, family)  # forecasting/ and map_files/ exist, one scene of three written
         raise KeyboardInterrupt
 
     monkeypatch.setattr(_native, "synth", dies_midway)
@@ -56,8 +56,8 @@ def test_killed_generation_leaves_nothing_that_breaks_the_next_run(cache: Path) 
         import cooptraj
         from cooptraj import _native
         real = _native.synth
-        def killed(out, scenes, seed):
-            real(out, 1, seed)
+        def killed(out, scenes, seed, family="default"):
+            real(out, 1, seed, family)
             os.kill(os.getpid(), signal.SIGKILL)
         _native.synth = killed
         cooptraj.SyntheticDataset(scenes=3, generator_seed=6)
@@ -87,12 +87,12 @@ def test_concurrent_generation_one_folder_wins(
     real = _native.synth
     winner = {}
 
-    def slow(out: str, scenes: int, seed: int) -> int:
-        real(out, 1, seed)  # midway
+    def slow(out: str, scenes: int, seed: int, family: str = "default") -> int:
+        real(out, 1, seed, family)  # midway
         monkeypatch.setattr(_native, "synth", real)
         winner["ds"] = ds = cooptraj.SyntheticDataset(scenes=scenes, generator_seed=seed)
         winner["inode"] = os.stat(root_of(ds)).st_ino
-        return real(out, scenes, seed)  # finishes after the winner
+        return real(out, scenes, seed, family)  # finishes after the winner
 
     monkeypatch.setattr(_native, "synth", slow)
     loser = cooptraj.SyntheticDataset(scenes=3, generator_seed=7)
