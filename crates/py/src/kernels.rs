@@ -128,7 +128,7 @@ pub(crate) fn csr_from_coo<'py>(
 }
 
 /// A C-contiguous 2-D array of `T` (read-only), or `None` when `a` is another kind of array.
-fn array2<'py, T: Element>(a: &Bound<'py, PyAny>) -> Option<PyReadonlyArray2<'py, T>> {
+pub(crate) fn array2<'py, T: Element>(a: &Bound<'py, PyAny>) -> Option<PyReadonlyArray2<'py, T>> {
     a.extract().ok()
 }
 

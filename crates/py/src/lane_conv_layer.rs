@@ -8,12 +8,7 @@ use numpy::{Element, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::errors::{guard, raise, to_py};
-use crate::kernels::{c_slice, c_slice_mut, csr_slices, readable, writable};
-
-/// Whether `x` is a 2-D array of `T`.
-fn is<T: Element>(x: &Bound<'_, PyAny>) -> bool {
-    x.extract::<numpy::PyReadonlyArray2<'_, T>>().is_ok()
-}
+use crate::kernels::{array2, c_slice, c_slice_mut, csr_slices, readable, writable};
 
 /// `eps` as `T`, or `ArgumentError` unless it is finite and positive.
 fn epsilon<T: Real>(py: Python<'_>, eps: f64, of: impl Fn(f64) -> T) -> PyResult<T> {
@@ -114,11 +109,11 @@ pub(crate) fn lane_conv_layer_forward(
         let (ptr, cols) = csr_slices(py, &ptr, &cols)?;
         let op = (ptr, cols, slots);
         let (ins, outs) = ((x, w_t, w2, norms), (y, t, v, stats));
-        if is::<f32>(x) {
+        if array2::<f32>(x).is_some() {
             let eps = epsilon(py, eps, |e| e as f32)?;
             return forward_typed::<f32>(py, op, ins, eps, outs, threads);
         }
-        if is::<f64>(x) {
+        if array2::<f64>(x).is_some() {
             let eps = epsilon(py, eps, |e| e)?;
             return forward_typed::<f64>(py, op, ins, eps, outs, threads);
         }
@@ -235,11 +230,11 @@ pub(crate) fn lane_conv_layer_backward(
         let op = (ptr, cols, slots);
         let inputs = [grad, x, y, t, v, stats, w, w2, norms];
         let outputs = (gx, gw_t, gw2, gnorms);
-        if is::<f32>(grad) {
+        if array2::<f32>(grad).is_some() {
             let eps = epsilon(py, eps, |e| e as f32)?;
             return backward_typed::<f32>(py, op, inputs, eps, outputs, threads);
         }
-        if is::<f64>(grad) {
+        if array2::<f64>(grad).is_some() {
             let eps = epsilon(py, eps, |e| e)?;
             return backward_typed::<f64>(py, op, inputs, eps, outputs, threads);
         }

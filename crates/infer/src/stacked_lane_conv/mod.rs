@@ -72,31 +72,25 @@ pub trait Real:
     fn finite(self) -> bool;
 }
 
-impl Real for f32 {
-    const ONE: Self = 1.0;
-    fn of_count(n: usize) -> Self {
-        n as f32
-    }
-    fn inv_sqrt(self) -> Self {
-        1.0 / self.sqrt()
-    }
-    fn finite(self) -> bool {
-        self.is_finite()
-    }
+/// [`Real`] for the primitive float types.
+macro_rules! impl_real {
+    ($($t:ty),*) => {$(
+        impl Real for $t {
+            const ONE: Self = 1.0;
+            fn of_count(n: usize) -> Self {
+                n as $t
+            }
+            fn inv_sqrt(self) -> Self {
+                1.0 / self.sqrt()
+            }
+            fn finite(self) -> bool {
+                self.is_finite()
+            }
+        }
+    )*};
 }
 
-impl Real for f64 {
-    const ONE: Self = 1.0;
-    fn of_count(n: usize) -> Self {
-        n as f64
-    }
-    fn inv_sqrt(self) -> Self {
-        1.0 / self.sqrt()
-    }
-    fn finite(self) -> bool {
-        self.is_finite()
-    }
-}
+impl_real!(f32, f64);
 
 /// A stacked 0/1 operator over `nodes` nodes and `slots` slots: row `u * slots + s`, columns
 /// (node ids) `cols[ptr[row]..ptr[row + 1]]`.
