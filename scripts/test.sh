@@ -12,6 +12,11 @@ command -v "$PY" >/dev/null || { echo "$PY not found: install Python >= 3.11" >&
     exit 1
 }
 
+# CI machines have had little disk: say how much there is, build without incremental caches (a
+# clean clone never reuses them) and keep no pip cache (torch's CUDA wheels are about 4 GB).
+echo "== disk: $(df -h . | awk 'NR == 2 {print $4 " free of " $2}') =="
+export CARGO_INCREMENTAL=0 PIP_NO_CACHE_DIR=1
+
 echo "== Rust: fmt, clippy, tests =="
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
