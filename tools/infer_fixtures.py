@@ -16,6 +16,11 @@ inputs ``input.lane_pos`` [N, 2] and ``input.lane_feat`` [N, 6], the 14 lane rel
 
 ``tiny-baseline/``: the Baseline variant of the same size (seed 1).
 
+``tiny-2fusion/``: ``tiny`` with two layers per fusion module (seed 2), whose A2A reads the
+actors as its first layer left them (``a2a_reads`` ``"previous_layer"``), and
+``tiny-2fusion-entry/``: the same weights with A2A reading the actors as they entered the module
+(``"module_entry"``, as format version 1 exports). Only with two layers do the readings differ.
+
 ``model_tiny.safetensors``: whole scene graphs and the networks' outputs on them. Case ``c``'s
 graph arrays are ``in.<c>.<array>`` (names of ``docs/graph-format.md``; its string arrays
 ``scene_name``, ``city`` and ``actor_ids`` are JSON in the file's metadata under the same keys),
@@ -32,11 +37,14 @@ the final ``out.<c>.traj`` [A, M, H, 2] and ``out.<c>.probs`` [A, M]. The cases 
   every lane edge set is empty;
 - ``baseline``: the ``mixed`` graph through ``tiny-baseline``;
 - ``batch``: ``mixed``, ``nocoop`` and ``nolanes`` collated into one batch (metadata
-  ``batch``), outputs only.
+  ``batch``), outputs only;
+- ``twofusion`` (every module traced) and ``twofusion_entry`` (outputs only): the ``mixed`` graph
+  through ``tiny-2fusion`` and ``tiny-2fusion-entry``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any, Dict, Mapping
@@ -45,7 +53,7 @@ import cooptraj
 import numpy as np
 import torch
 from cooptraj.export import export_model
-from cooptraj.nn import CoopTrajNet
+from cooptraj.nn import CoopTrajNet, config_from_preset
 from cooptraj.nn.layers import relation_edges
 from cooptraj.nn.probe import module_outputs, random_model, without_lanes
 from safetensors.torch import save_file
@@ -131,7 +139,9 @@ def add_case(
     tensors[f"out.{case}.probs"] = pred.probs
 
 
-def write_model_cases(model: CoopTrajNet, baseline: CoopTrajNet) -> None:
+def write_model_cases(
+    model: CoopTrajNet, baseline: CoopTrajNet, two: CoopTrajNet, two_entry: CoopTrajNet
+) -> None:
     mid, small = scene_index(855), scene_index(738)
     samples = {
         "mixed": dataset(mode="train", theta_gt=0.7, theta_type=0.5)[mid],
@@ -143,13 +153,13 @@ def write_model_cases(model: CoopTrajNet, baseline: CoopTrajNet) -> None:
     meta: Dict[str, str] = {}
     for case, sample in samples.items():
         add_case(tensors, meta, case, sample, model, trace=case in TRACED_CASES)
-    add_case(tensors, meta, "baseline", samples["mixed"], baseline, trace=False)
-    for name in list(tensors):  # the baseline's inputs are mixed's
-        if name.startswith("in.baseline."):
-            del tensors[name]
-    for name in list(meta):
-        if name.startswith("in.baseline."):
-            del meta[name]
+    others = {"baseline": baseline, "twofusion": two, "twofusion_entry": two_entry}
+    for case, other in others.items():
+        add_case(tensors, meta, case, samples["mixed"], other, trace=case == "twofusion")
+    for name in list(tensors) + list(meta):  # their inputs are mixed's
+        if name.split(".")[:2] in (["in", case] for case in others):
+            tensors.pop(name, None)
+            meta.pop(name, None)
     parts = ["mixed", "nocoop", "nolanes"]
     with torch.no_grad():
         pred = model(cooptraj.collate_torch([samples[c] for c in parts]))
@@ -171,7 +181,12 @@ def main() -> None:
     export_model(model, OUT / "tiny")
     baseline = random_model("tiny", 1, baseline=True)
     export_model(baseline, OUT / "tiny-baseline")
-    write_model_cases(model, baseline)
+    two_config = dataclasses.replace(config_from_preset("tiny"), fusion_layers=2)
+    two = random_model(two_config, 2)
+    export_model(two, OUT / "tiny-2fusion")
+    two_entry = random_model(dataclasses.replace(two_config, a2a_reads="module_entry"), 2)
+    export_model(two_entry, OUT / "tiny-2fusion-entry")
+    write_model_cases(model, baseline, two, two_entry)
     for f in sorted(OUT.rglob("*.safetensors")):
         print(f"{f.relative_to(REPO)}: {f.stat().st_size} bytes")
 

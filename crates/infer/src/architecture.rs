@@ -31,6 +31,19 @@ pub const RANGES: [(&str, usize, usize); 11] = [
     ("modes", 1, 64),
 ];
 
+/// What A2A's sources are in its second and later layers (SPEC 4.4). A2A is the one fusion
+/// module whose sources are its targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum A2aReads {
+    /// Each layer reads the actors as the previous layer left them, for sources and targets
+    /// alike (LaneGCN's A2A; SPEC 4.4's decision; what format version 2 writes).
+    PreviousLayer,
+    /// Every layer attends over the actors as they entered the module (a copy frozen there):
+    /// how every format version 1 export was trained.
+    ModuleEntry,
+}
+
 /// The fields of `model.json`'s `architecture` that define the network (the trainer's
 /// `ModelConfig`); the derived facts beside them are not read.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -65,6 +78,9 @@ pub struct Architecture {
     pub modules: Vec<String>,
     /// The paper's Baseline (no cooperative input).
     pub baseline: bool,
+    /// A2A's sources after its first layer (format version 1 files, which predate the field,
+    /// read as [`A2aReads::ModuleEntry`]).
+    pub a2a_reads: A2aReads,
 }
 
 /// One expected tensor: its state-dict name and shape.
@@ -291,6 +307,7 @@ impl Architecture {
             future_steps: 30,
             modules: modules.iter().map(|s| s.to_string()).collect(),
             baseline,
+            a2a_reads: A2aReads::PreviousLayer,
         }
     }
 

@@ -22,8 +22,11 @@ use crate::architecture::{Architecture, TensorSpec};
 use crate::error::{Error, Result};
 use crate::weights::{WeightBytes, Weights};
 
-/// The export format versions this engine reads.
-pub const FORMAT_VERSIONS: [u64; 1] = [1];
+/// The export format versions this engine reads: 1, whose `architecture` has no `a2a_reads`
+/// (its A2A read the actors as they entered the module), and 2, which states it.
+pub const FORMAT_VERSIONS: [u64; 2] = [1, 2];
+/// The version [`crate::write_export`] and the Python exporter write.
+pub const FORMAT_VERSION: u64 = 2;
 /// The `format` tag of `model.json`.
 pub const FORMAT: &str = "cooptraj-model";
 
@@ -177,6 +180,23 @@ fn parse_model_json(json_path: &Path, text: &str) -> Result<ModelJson> {
                     .map_or("(missing)".into(), |v| v.to_string())
             ),
         ));
+    }
+    let mut value = value;
+    if version == Some(1) {
+        // Version 1 predates `a2a_reads`: every such export was trained with A2A reading the
+        // actors as they entered the module.
+        let arch = value
+            .get_mut("architecture")
+            .and_then(|a| a.as_object_mut());
+        if let Some(arch) = arch {
+            if arch.contains_key("a2a_reads") {
+                return Err(format_error(
+                    json_path,
+                    "format_version 1 has no architecture.a2a_reads (version 2 does)",
+                ));
+            }
+            arch.insert("a2a_reads".into(), "module_entry".into());
+        }
     }
     let json: ModelJson =
         serde_json::from_value(value).map_err(|e| format_error(json_path, e.to_string()))?;

@@ -10,7 +10,7 @@ use graph_build::graph::fusion_kinds::{Fusion, NodeType};
 use graph_build::scene::NOW_STEP;
 use graph_build::{Batch, SceneGraph};
 
-use crate::architecture::Architecture;
+use crate::architecture::{A2aReads, Architecture};
 use crate::dense::{relu, Linear};
 use crate::encoder::NodeEncoder;
 use crate::error::{Error, Result};
@@ -319,10 +319,12 @@ impl Model {
                         counts.get(src),
                         counts.get(dst),
                     )?;
-                    // The sources are read while the targets change: A2A reads a copy.
-                    let x_src = std::mem::take(node_buf(ws, src));
                     let mut scratch = std::mem::take(&mut ws.fusion);
-                    let result = if src == dst {
+                    let result = if src == dst && arch.a2a_reads == A2aReads::PreviousLayer {
+                        m.apply_to_itself(node_buf(ws, dst), &edges, &mut scratch)
+                    } else if src == dst {
+                        // Format version 1's A2A: every layer reads a copy frozen at the entry.
+                        let x_src = std::mem::take(node_buf(ws, src));
                         let mut copy = std::mem::take(&mut ws.src_copy);
                         copy.clear();
                         copy.extend_from_slice(&x_src);
@@ -332,6 +334,8 @@ impl Model {
                         *node_buf(ws, src) = x;
                         r
                     } else {
+                        // The sources are another node type: they do not change here.
+                        let x_src = std::mem::take(node_buf(ws, src));
                         let x_dst = node_buf(ws, dst);
                         let r = match plan.fusion_rows(position) {
                             Some(rows) => m.apply_rows(&x_src, x_dst, &edges, rows, &mut scratch),

@@ -64,7 +64,7 @@ pub fn write_export(dir: &Path, arch: &Architecture, tensors: &[(String, Vec<f32
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let json = serde_json::json!({
         "format": crate::export::FORMAT,
-        "format_version": 1,
+        "format_version": crate::export::FORMAT_VERSION,
         "architecture": arch,
         "parameters": arch.parameter_count(),
         "tensors": expected.iter().map(|t| (t.name.clone(), serde_json::json!({"shape": t.shape, "dtype": "float32"}))).collect::<serde_json::Map<_, _>>(),

@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use infer::architecture::A2aReads;
 use infer::export::Export;
 use safetensors::tensor::TensorView;
 use safetensors::{Dtype, SafeTensors};
@@ -134,16 +135,44 @@ fn missing_files_name_the_file() {
 #[test]
 fn format_and_version_errors() {
     let dir = copy();
-    edit_json(dir.path(), |v| v["format_version"] = 2.into());
+    edit_json(dir.path(), |v| v["format_version"] = 3.into());
     let e = open_err(dir.path());
     assert!(
-        e.contains("model.json") && e.contains("unsupported format_version 2"),
+        e.contains("model.json") && e.contains("unsupported format_version 3"),
         "{e}"
     );
+    edit_json(dir.path(), |v| v["format_version"] = 2.into());
     edit_json(dir.path(), |v| v["format"] = "other".into());
     assert!(open_err(dir.path()).contains("format is Some(\"other\")"));
     std::fs::write(dir.path().join("model.json"), "{ not json").unwrap();
     assert!(open_err(dir.path()).contains("not JSON"));
+}
+
+#[test]
+fn version_1_exports_read_a2a_at_the_module_entry() {
+    // The bundled export is version 1, which predates `a2a_reads`: every such export trained
+    // A2A over its entry's actors. Version 2 states the reading; version 1 may not.
+    let dir = copy();
+    let arch = Export::open(dir.path()).unwrap().architecture;
+    assert_eq!(arch.a2a_reads, A2aReads::ModuleEntry);
+    edit_json(dir.path(), |v| v["format_version"] = 2.into());
+    assert!(open_err(dir.path()).contains("missing field `a2a_reads`"));
+    edit_json(dir.path(), |v| {
+        v["architecture"]["a2a_reads"] = "previous_layer".into()
+    });
+    let arch = Export::open(dir.path()).unwrap().architecture;
+    assert_eq!(arch.a2a_reads, A2aReads::PreviousLayer);
+    edit_json(dir.path(), |v| v["format_version"] = 1.into());
+    let e = open_err(dir.path());
+    assert!(
+        e.contains("format_version 1 has no architecture.a2a_reads"),
+        "{e}"
+    );
+    edit_json(dir.path(), |v| {
+        v["format_version"] = 2.into();
+        v["architecture"]["a2a_reads"] = "frozen".into();
+    });
+    assert!(open_err(dir.path()).contains("unknown variant `frozen`"));
 }
 
 #[test]

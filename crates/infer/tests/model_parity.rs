@@ -1,6 +1,6 @@
 //! The whole network against PyTorch: `tests/fixtures/model_tiny.safetensors` holds scene graphs
-//! and PyTorch's outputs on them, for `tests/fixtures/tiny/` and `tiny-baseline/` (written by
-//! `tools/infer_fixtures.py`; see its docs for the cases).
+//! and PyTorch's outputs on them, for `tests/fixtures/tiny/`, `tiny-baseline/`, `tiny-2fusion/`
+//! and `tiny-2fusion-entry/` (written by `tools/infer_fixtures.py`; see its docs for the cases).
 
 use std::collections::HashMap;
 
@@ -128,6 +128,36 @@ fn the_baseline_matches_pytorch() {
     assert!(model.architecture.baseline);
     let g = case_graph(&st, &meta, "mixed");
     check_case(&model, &st, &g, "baseline");
+}
+
+#[test]
+fn two_layer_a2a_reads_the_actors_as_the_architecture_says() {
+    // With two fusion layers, A2A's second layer reads the actors as its first left them
+    // ("previous_layer") or as they entered the module ("module_entry", format version 1).
+    // The two readings differ well beyond the tolerance, so a frozen copy fails the first.
+    use infer::architecture::A2aReads;
+    let fixture = Fixture::load();
+    let (st, meta) = fixture.parts();
+    let g = case_graph(&st, &meta, "mixed");
+    let updated = Model::load(format!("{FIXTURES}/tiny-2fusion")).unwrap();
+    assert_eq!(updated.architecture.a2a_reads, A2aReads::PreviousLayer);
+    assert_eq!(updated.architecture.fusion_layers, 2);
+    // tcn, lane_enc, mapnet, path_enc, 9 modules, head
+    assert_eq!(check_case(&updated, &st, &g, "twofusion"), 14);
+    let entry = Model::load(format!("{FIXTURES}/tiny-2fusion-entry")).unwrap();
+    assert_eq!(entry.architecture.a2a_reads, A2aReads::ModuleEntry);
+    check_case(&entry, &st, &g, "twofusion_entry");
+    let (a, b) = (
+        f32s(&st, "out.twofusion.traj").1,
+        f32s(&st, "out.twofusion_entry.traj").1,
+    );
+    // Some element differs by 100 times the parity tolerance (`common::assert_close`).
+    let scale = b.iter().fold(0f32, |m, v| m.max(v.abs()));
+    let apart = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| (*x - *y).abs() > 1e-2 * y.abs().max(1e-2 * scale));
+    assert!(apart.count() > 0);
 }
 
 #[test]

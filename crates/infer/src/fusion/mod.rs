@@ -97,7 +97,7 @@ impl FusionModule {
     }
 
     /// Updates the target features `x_dst` (`[N_dst, d]`, in place) from the sources `x_src`
-    /// (`[N_src, d]`) over `edges`.
+    /// (`[N_src, d]`) over `edges`; every layer reads the same `x_src`.
     pub fn apply(
         &self,
         x_src: &[f32],
@@ -105,14 +105,48 @@ impl FusionModule {
         edges: &FusionEdges,
         scratch: &mut FusionScratch,
     ) -> Result<()> {
+        self.run(Some(x_src), x_dst, edges, scratch)
+    }
+
+    /// Updates `x` (`[N, d]`, in place) from itself over `edges` whose sources and targets are
+    /// both its rows (A2A): each layer reads the rows as the previous layer left them, for
+    /// sources and targets alike (SPEC 4.4's decision, [`crate::architecture::A2aReads`]).
+    pub fn apply_to_itself(
+        &self,
+        x: &mut [f32],
+        edges: &FusionEdges,
+        scratch: &mut FusionScratch,
+    ) -> Result<()> {
+        if edges.n_src != edges.n_dst {
+            return Err(Error::invalid(
+                "edges",
+                format!(
+                    "{} sources and {} targets: a module over one node set has as many of each",
+                    edges.n_src, edges.n_dst
+                ),
+            ));
+        }
+        self.run(None, x, edges, scratch)
+    }
+
+    /// The layers, each reading its sources from `x_src`, or (`None`) from `x_dst` as the layer
+    /// before left it.
+    fn run(
+        &self,
+        x_src: Option<&[f32]>,
+        x_dst: &mut [f32],
+        edges: &FusionEdges,
+        scratch: &mut FusionScratch,
+    ) -> Result<()> {
         let d = self.d;
         let (ns, nd) = (edges.n_src, edges.n_dst);
-        if x_src.len() != ns * d || x_dst.len() != nd * d {
+        let src_len = x_src.map_or(x_dst.len(), <[f32]>::len);
+        if src_len != ns * d || x_dst.len() != nd * d {
             return Err(Error::invalid(
                 "x_dst",
                 format!(
-                    "{} source and {} target values for {ns} sources and {nd} targets of width {d}",
-                    x_src.len(),
+                    "{src_len} source and {} target values for {ns} sources and {nd} targets of \
+                     width {d}",
                     x_dst.len()
                 ),
             ));
@@ -151,7 +185,8 @@ impl FusionModule {
         for l in &self.layers {
             l.self_proj.apply(x_dst, nd, h, false);
             if e > 0 {
-                gather(x_src, &edges.sources, d, rows);
+                // The targets change only at the layer's end, after every read of them.
+                gather(x_src.unwrap_or(x_dst), &edges.sources, d, rows);
                 l.att.lin_l.apply(rows, us, xl, false);
                 gather(x_dst, &edges.targets, d, rows);
                 l.att.lin_r.apply(rows, ut, xr, false);

@@ -90,7 +90,8 @@ def test_round_trip_is_bit_exact(
 
     doc = json.loads((out / "model.json").read_text())
     sd = model.state_dict()
-    assert doc["format"] == EXPORT_FORMAT and doc["format_version"] == 1
+    assert doc["format"] == EXPORT_FORMAT and doc["format_version"] == 2
+    assert doc["architecture"]["a2a_reads"] == "previous_layer"
     # every state-dict tensor listed, in state-dict order, with its shape; and nothing else
     assert list(doc["tensors"]) == list(sd)
     for name, t in sd.items():
@@ -205,9 +206,20 @@ def test_missing_and_bad_json(exported: Tuple[CoopTrajNet, Path], tmp_path: Path
     def rewrite(**changes: object) -> None:
         (out / "model.json").write_text(json.dumps({**doc, **changes}))
 
-    rewrite(format_version=2)
-    with pytest.raises(ExportError, match=r"model\.json: unsupported format_version 2"):
+    rewrite(format_version=3)
+    with pytest.raises(ExportError, match=r"model\.json: unsupported format_version 3"):
         cooptraj.load_model(out)
+    # version 1 predates a2a_reads: without the key it loads as "module_entry", with it it is
+    # an error; version 2 needs it
+    arch = {k: v for k, v in doc["architecture"].items() if k != "a2a_reads"}
+    rewrite(format_version=1, architecture=arch)
+    assert load_export(out)[0].config.a2a_reads == "module_entry"
+    rewrite(format_version=1)
+    with pytest.raises(ExportError, match="format_version 1 has no architecture 'a2a_reads'"):
+        load_export(out)
+    rewrite(architecture=arch)
+    with pytest.raises(ExportError, match=r"architecture lacks \['a2a_reads'\]"):
+        load_export(out)
     rewrite(format="something-else")
     with pytest.raises(ExportError, match=r"model\.json: format 'something-else'"):
         load_export(out)

@@ -3,6 +3,7 @@ forward and backward passes on batches on the edges of the domain."""
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -135,3 +136,40 @@ def test_a_target_without_edges_gets_the_bias() -> None:
     h = torch.relu(layer.norm1[0](layer.self_proj[0](x_dst) + a))
     expected = torch.relu(layer.norm2[0](layer.out[0](h)) + x_dst)
     torch.testing.assert_close(out, expected)
+
+
+@pytest.mark.parametrize("impl", ["plain", "fast"])
+def test_a2a_layers_read_the_actors_as_the_architecture_says(impl: str) -> None:
+    """SPEC 4.4: with ``a2a_reads="previous_layer"`` A2A's second layer attends over the actors
+    as its first left them; with ``"module_entry"`` (format version 1) over the entry's. Checked
+    against the layers called one by one, and through the whole network."""
+    from cooptraj.nn.layers import FusionModule, set_impl
+
+    torch.manual_seed(0)
+    fusion = FusionModule(32, 2, 16, 3, 2)
+    set_impl(fusion, impl)
+    x = torch.randn(5, 32)
+    edges = torch.tensor([[0, 1, 2, 3, 4, 0], [1, 0, 3, 2, 0, 4]])
+    attr = torch.randn(edges.shape[1], 3)
+
+    def layer(i: int, src: torch.Tensor, dst: torch.Tensor) -> torch.Tensor:
+        a = fusion.att[i]((src, dst), edges, attr)
+        h = torch.relu(fusion.norm1[i](fusion.self_proj[i](dst) + a))
+        return torch.relu(fusion.norm2[i](fusion.out[i](h)) + dst)
+
+    with torch.no_grad():
+        first = layer(0, x, x)
+        torch.testing.assert_close(fusion(None, x, edges, attr), layer(1, first, first))
+        torch.testing.assert_close(fusion(x, x, edges, attr), layer(1, x, first))
+        assert not torch.allclose(layer(1, first, first), layer(1, x, first), atol=1e-3)
+
+    two = dataclasses.replace(config_from_preset("tiny"), fusion_layers=2)
+    batch = cooptraj.to_torch(_arrays("train", range(2), theta_gt=0.5, theta_type=0.5))
+    torch.manual_seed(1)
+    updated = CoopTrajNet(two).eval()
+    entry = CoopTrajNet(dataclasses.replace(two, a2a_reads="module_entry")).eval()
+    entry.load_state_dict(updated.state_dict())
+    with torch.no_grad():
+        assert not torch.allclose(updated(batch).traj, entry(batch).traj, atol=1e-3)
+    with pytest.raises(ValueError, match="a2a_reads = 'frozen' is not one of"):
+        ModelConfig(a2a_reads="frozen")

@@ -268,3 +268,29 @@ def test_family_picks_the_generated_scenes_of_train_and_validation(
     assert Path(plain.train_folder.scenes).parent.name.endswith("-scenes3-seed0")
     with pytest.raises(SystemExit):
         prepare([*base, "--family", "leader"])
+
+
+def test_train_beta_fixes_the_retiming_of_every_cooperative_actor(tmp_path: Path) -> None:
+    """``--train-beta 1`` transmits the ground truth itself: every trajectory node is its
+    owner's observed future position at its step (q(t) = p(t)); the paper's augmentation
+    (the default) re-times them, so some differ. Outside [0, 4] it is an error naming it."""
+    import numpy as np
+    from cooptraj.train.cli import prepare
+
+    def traj_errors(*extra: str) -> List[float]:
+        spec = prepare([*_tiny(tmp_path / "run"), "--steps", "1", "--batch-size", "2", *extra])
+        assert spec.train_dataset is not None
+        errors: List[float] = []
+        for i in range(len(spec.train_dataset)):
+            s = spec.train_dataset[i]
+            steps = np.rint(s["traj_t"] * 30).astype(int) - 1
+            truth = s["gt_future"][s["traj_owner"], steps]
+            errors += np.abs(s["traj_pos"] - truth).max(axis=1, initial=0.0).tolist()
+        return errors
+
+    fixed = traj_errors("--train-beta", "1")
+    assert fixed and max(fixed) < 1e-4
+    assert max(traj_errors()) > 0.1
+    for bad in ("-0.5", "4.5"):
+        _fails_before_training(tmp_path, [*FIXTURE_DATA, "--train-beta", bad], TrainSetupError,
+                               "--train-beta")  # fmt: skip

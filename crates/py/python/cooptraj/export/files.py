@@ -11,12 +11,22 @@ from typing import Union
 
 import torch
 
-__all__ = ["EXPORT_FORMAT", "EXPORT_FORMAT_VERSION", "JSON_FILE", "WEIGHTS_FILE", "ExportError"]
+__all__ = [
+    "EXPORT_FORMAT",
+    "EXPORT_FORMAT_VERSION",
+    "JSON_FILE",
+    "READABLE_FORMAT_VERSIONS",
+    "WEIGHTS_FILE",
+    "ExportError",
+]
 
 #: The ``format`` tag of ``model.json``.
 EXPORT_FORMAT = "cooptraj-model"
-#: Bumped when the meaning or layout of either file changes.
-EXPORT_FORMAT_VERSION = 1
+#: Bumped when the meaning or layout of either file changes. Version 2 added the architecture's
+#: ``a2a_reads``; version 1 files, which lack it, were all trained with ``"module_entry"``.
+EXPORT_FORMAT_VERSION = 2
+#: The versions this cooptraj reads.
+READABLE_FORMAT_VERSIONS = (1, 2)
 WEIGHTS_FILE = "model.safetensors"
 JSON_FILE = "model.json"
 

@@ -19,8 +19,8 @@ from .architecture import architecture_dict
 from .files import (
     _DTYPE_NAMES,
     EXPORT_FORMAT,
-    EXPORT_FORMAT_VERSION,
     JSON_FILE,
+    READABLE_FORMAT_VERSIONS,
     WEIGHTS_FILE,
     ExportError,
     PathLike,
@@ -62,14 +62,18 @@ def _read_json(path: Path) -> Dict[str, Any]:
     if doc.get("format") != EXPORT_FORMAT:
         raise ExportError(f"{path}: format {doc.get('format')!r}, expected {EXPORT_FORMAT!r}")
     version = doc.get("format_version")
-    if version != EXPORT_FORMAT_VERSION or isinstance(version, bool):
+    if version not in READABLE_FORMAT_VERSIONS or isinstance(version, bool):
         raise ExportError(
             f"{path}: unsupported format_version {version!r}; this cooptraj reads "
-            f"format_version {EXPORT_FORMAT_VERSION}"
+            f"format_version {' and '.join(map(str, READABLE_FORMAT_VERSIONS))}"
         )
     for key in ("architecture", "tensors", "weights"):
         if not isinstance(doc.get(key), dict):
             raise ExportError(f"{path}: no {key!r} object")
+    if version == 1:  # before a2a_reads: every such export's A2A read the module's entry
+        if "a2a_reads" in doc["architecture"]:
+            raise ExportError(f"{path}: format_version 1 has no architecture 'a2a_reads'")
+        doc["architecture"]["a2a_reads"] = "module_entry"
     return doc
 
 

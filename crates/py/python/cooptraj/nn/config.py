@@ -13,6 +13,7 @@ from typing import Any, Dict, Mapping, Tuple, Union
 from .. import _native
 
 __all__ = [
+    "A2A_READINGS",
     "ARCHITECTURE_RANGES",
     "FUSION_MODULES",
     "MODULE_ORDER",
@@ -27,6 +28,12 @@ FUSION_MODULES: Tuple[str, ...] = ("l2p", "p2a", "a2l", "t2l", "l2a", "a2a", "t2
 MODULE_ORDER: Tuple[str, ...] = ("l2p", "p2p", "p2a", "a2l", "l2l", "t2l", "l2a", "a2a", "t2a")
 #: What the Baseline (SPEC 4.7) keeps: no module that reads a path or a trajectory.
 BASELINE_MODULES: Tuple[str, ...] = ("a2l", "l2l", "l2a", "a2a")
+
+#: What A2A's second and later layers read as sources (SPEC 4.4): ``"previous_layer"`` (the
+#: actors as the layer before left them, as LaneGCN; SPEC's decision, the default) or
+#: ``"module_entry"`` (a copy frozen at the module's entry: how every model exported before
+#: format version 2 was trained, and how such exports still load).
+A2A_READINGS: Tuple[str, ...] = ("previous_layer", "module_entry")
 
 #: The inclusive range of every sized field, ``{field: (min, max)}``; for ``tcn_dilations``, of
 #: each of its three values. The Rust engine's own table (``infer::architecture::RANGES``), so
@@ -46,7 +53,8 @@ class ModelConfig:
     ``d`` is the node feature width; ``heads * head_dim`` must equal ``d`` (GATv2 heads are
     concatenated). ``modules`` is the subset of :data:`MODULE_ORDER` that runs, in that order;
     MapNet (the first lane LaneConv block) and the head always run. ``baseline`` removes every
-    module that reads cooperative information and zeroes the TCN's future input.
+    module that reads cooperative information and zeroes the TCN's future input. ``a2a_reads``
+    is one of :data:`A2A_READINGS`.
     """
 
     d: int = 256
@@ -64,6 +72,7 @@ class ModelConfig:
     future_steps: int = 30
     modules: Tuple[str, ...] = MODULE_ORDER
     baseline: bool = False
+    a2a_reads: str = "previous_layer"
     #: Fusion radii, metres (informational: the graph builder applies them; SPEC 3).
     thresholds_m: Dict[str, float] = field(
         default_factory=lambda: {
@@ -96,6 +105,8 @@ class ModelConfig:
             bad(f"unknown modules {unknown}; known: {list(MODULE_ORDER)}")
         if list(self.modules) != [m for m in MODULE_ORDER if m in self.modules]:
             bad(f"modules must follow the order {list(MODULE_ORDER)}")
+        if self.a2a_reads not in A2A_READINGS:
+            bad(f"a2a_reads = {self.a2a_reads!r} is not one of {list(A2A_READINGS)}")
         if self.history_steps + self.future_steps != 50 or self.history_steps != 20:
             bad("the builder's sequences are 20 history + 30 future steps")
         object.__setattr__(self, "modules", tuple(self.modules))

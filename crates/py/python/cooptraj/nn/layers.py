@@ -202,7 +202,8 @@ class FusionModule(nn.Module):
     """SPEC 4.4: ``layers`` fusion layers from source to target nodes, each
     ``a = GATv2Conv((x_src, x_dst))`` (8 x 32 concatenated, no self loops);
     ``h = W_self x_dst + a``; ``h = ReLU(GN(h))``; ``h = GN(W_2 h)``; ``x_dst = ReLU(h + x_dst)``.
-    A target without incoming edges gets ``a = bias``."""
+    A target without incoming edges gets ``a = bias``. With ``x_src`` None the sources are the
+    targets (A2A), each layer reading them as the previous layer left them."""
 
     def __init__(self, d: int, heads: int, head_dim: int, edge_dim: int, layers: int) -> None:
         super().__init__()
@@ -224,14 +225,14 @@ class FusionModule(nn.Module):
         self.impl = "fast"
 
     def forward(
-        self, x_src: Tensor, x_dst: Tensor, edge_index: Tensor, edge_attr: Tensor
+        self, x_src: Optional[Tensor], x_dst: Tensor, edge_index: Tensor, edge_attr: Tensor
     ) -> Tensor:
         if x_dst.shape[0] == 0:
             return x_dst
         for att, self_proj, norm1, out, norm2 in zip(
             self.att, self.self_proj, self.norm1, self.out, self.norm2
         ):
-            a = att((x_src, x_dst), edge_index, edge_attr)
+            a = att((x_dst if x_src is None else x_src, x_dst), edge_index, edge_attr)
             if self.impl == "plain":
                 h = torch.relu(_norm(norm1, self_proj(x_dst) + a))
                 h = _norm(norm2, out(h))

@@ -95,8 +95,14 @@ class CoopTrajNet(nn.Module):
                 nodes["p"] = self.p2p(nodes["p"], relation_edges(batch, "path", c.path_dilations))
             else:
                 src, dst = name[0], name[2]
+                # A2A's sources are its targets: read as the previous layer left them, or as
+                # they entered the module (format version 1 exports).
+                follows = src == dst and c.a2a_reads == "previous_layer"
                 nodes[dst] = getattr(self, name)(
-                    nodes[src], nodes[dst], batch[f"edge_{name}"], batch[f"edge_{name}_attr"]
+                    None if follows else nodes[src],
+                    nodes[dst],
+                    batch[f"edge_{name}"],
+                    batch[f"edge_{name}_attr"],
                 )
         out = self.head(nodes["a"])
         a, m, h = out.shape[0], c.modes, c.future_steps

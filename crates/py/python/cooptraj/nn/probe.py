@@ -5,13 +5,14 @@ zero-lane case of the engine's tests."""
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping
+import dataclasses
+from typing import Any, Dict, Mapping, Union
 
 import numpy as np
 import torch
 from torch import Tensor, nn
 
-from .config import config_from_preset
+from .config import ModelConfig, config_from_preset
 from .layers import set_impl
 from .model import CoopTrajNet, Prediction
 
@@ -58,11 +59,16 @@ def randomise_parameters(model: nn.Module) -> None:
                 raise ValueError(f"{name} {tuple(p.shape)} is initialised to a constant")
 
 
-def random_model(preset: str, seed: int, baseline: bool = False) -> CoopTrajNet:
-    """The network of ``preset`` (the Baseline with ``baseline``) initialised from ``seed`` with
-    :func:`randomise_parameters`, in eval mode and the PyG reference form (``"plain"``)."""
+def random_model(preset: Union[str, ModelConfig], seed: int, baseline: bool = False) -> CoopTrajNet:
+    """The network of ``preset`` (a preset's name or a configuration; the Baseline with
+    ``baseline``) initialised from ``seed`` with :func:`randomise_parameters`, in eval mode and
+    the PyG reference form (``"plain"``)."""
     torch.manual_seed(seed)
-    model = CoopTrajNet(config_from_preset(preset, baseline=baseline)).eval()
+    if isinstance(preset, str):
+        config = config_from_preset(preset, baseline=baseline)
+    else:
+        config = dataclasses.replace(preset, baseline=baseline or preset.baseline)
+    model = CoopTrajNet(config).eval()
     randomise_parameters(model)
     set_impl(model, "plain")
     return model

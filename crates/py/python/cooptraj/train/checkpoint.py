@@ -65,8 +65,11 @@ def checkpoint_model_config(
 ) -> ModelConfig:
     """The model configuration stored in a checkpoint. With ``expect``, another configuration is
     an error naming the differing fields as ``{field: (checkpoint's, expected)}``."""
+    saved = dict(state["model_config"])
+    # Checkpoints written before the field existed trained A2A over its entry's actors.
+    saved.setdefault("a2a_reads", "module_entry")
     try:
-        config = ModelConfig.from_dict(state["model_config"])
+        config = ModelConfig.from_dict(saved)
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: {e}") from None
     if expect is not None and config != expect:

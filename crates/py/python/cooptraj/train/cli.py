@@ -51,6 +51,7 @@ DEFAULTS: Dict[str, Any] = dict(
     synthetic=None,
     generator_seed=0,
     family="default",
+    train_beta=None,  # None: the paper's augmentation, U[0, 2) per cooperative actor
     val_data=None,
     val_maps=None,
     val_synthetic=None,
@@ -65,7 +66,7 @@ DEFAULTS: Dict[str, Any] = dict(
 #: Arguments of one invocation only, never taken from a checkpoint's training configuration.
 _PER_INVOCATION = ("resume", "stop_at", "debug_dir", "progress")
 #: Arguments that fix a run: resuming with another value is an error.
-_FIXED = ("seed", "batch_size", "lr", "steps", "val_split", "val_seed")
+_FIXED = ("seed", "batch_size", "lr", "steps", "train_beta", "val_split", "val_seed")
 #: Argument groups taken as a whole: from the command line if any of them is given there.
 _GROUPS = (
     ("data", "maps", "synthetic", "generator_seed", "family"),
@@ -124,6 +125,13 @@ def _parser() -> argparse.ArgumentParser:
         "--family",
         choices=FAMILIES,
         help="scenario family of --synthetic (default 'default'; README, 'cooptraj synth')",
+    )
+    d.add_argument(
+        "--train-beta",
+        type=float,
+        metavar="B",
+        help="fix the re-timing factor of every cooperative actor in training, 0..4 (default: "
+        "the paper's augmentation, U[0, 2) per actor; a fixed value departs from SPEC 5)",
     )
     v = p.add_argument_group("validation")
     v.add_argument("--val-data", metavar="DIR", help="validation scene folder")
@@ -259,7 +267,9 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     train_folder = SceneFolder.from_args(
         a["data"], a["maps"], (a["synthetic"], a["generator_seed"], a["family"]), "--"
     )
-    train_dataset = train_folder.training_dataset(a["seed"], config.baseline)
+    if a["train_beta"] is not None and not 0.0 <= a["train_beta"] <= 4.0:
+        raise TrainSetupError(f"--train-beta must lie in [0, 4], got {a['train_beta']}")
+    train_dataset = train_folder.training_dataset(a["seed"], config.baseline, a["train_beta"])
     n = len(train_dataset)
     train_indices = list(range(n))
     val_folder: Optional[SceneFolder] = None

@@ -76,11 +76,15 @@ class SceneFolder:
     def dataset(self, **kwargs: Any) -> ArgoverseDataset:
         return ArgoverseDataset(self.scenes, self.maps, **kwargs)
 
-    def training_dataset(self, seed: int, baseline: bool) -> ArgoverseDataset:
+    def training_dataset(
+        self, seed: int, baseline: bool, beta: Optional[float] = None
+    ) -> ArgoverseDataset:
         """The paper's training draws (mode "train"); the Baseline never gets cooperative
-        information (theta_gt 0), so every actor is predicted and carries loss."""
+        information (theta_gt 0), so every actor is predicted and carries loss. ``beta`` fixes
+        the re-timing factor of every cooperative actor (in [0, 4]; ``None``: the paper's
+        augmentation, U[0, 2) per actor)."""
         extra: Dict[str, Any] = {"theta_gt": 0.0} if baseline else {}
-        return self.dataset(mode="train", seed=seed, **extra)
+        return self.dataset(mode="train", seed=seed, beta=beta, **extra)
 
 
 def split_scenes(n: int, fraction: float, seed: int) -> tuple[List[int], List[int]]:

@@ -154,7 +154,8 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
 
     ds = spec.train_dataset
     if ds is None:
-        ds = spec.train_folder.training_dataset(seed, spec.model_config.baseline).load_maps()
+        baseline = spec.model_config.baseline
+        ds = spec.train_folder.training_dataset(seed, baseline, a["train_beta"]).load_maps()
     names = {Path(p).stem: i for i, p in enumerate(ds.scene_paths)}
     validator = None
     if spec.val_folder is not None and a["val_every"] > 0:
