@@ -150,6 +150,36 @@ fn generate_writes_the_family_and_it_reads_back() {
     );
 }
 
+#[test]
+fn effects_name_the_written_leader_and_measure_the_counterfactual_shift() {
+    // Against the written scene (the leader's row holds its track id) and the two simulations
+    // compared by hand; the same list on one thread and on the pool.
+    let dir = tempfile::tempdir().unwrap();
+    let report = generate(dir.path(), (6, SEED, Family::LeaderEvent), |_| {}).unwrap();
+    let net = network(SEED);
+    let effects = leader_event::effects(SEED, 6).unwrap();
+    assert_eq!(effects.len(), 6);
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(
+        one_thread.install(|| leader_event::effects(SEED, 6).unwrap()),
+        effects
+    );
+    for (index, e) in effects.iter().enumerate() {
+        let read = read_scene(&report.scene_dir.join(format!("{index:05}.csv"))).unwrap();
+        assert_eq!(read.track_ids[e.event.leader_track], e.leader_id);
+        let (with, event) = leader_event::simulate(&net, SEED, index, true).unwrap();
+        let (without, _) = leader_event::simulate(&net, SEED, index, false).unwrap();
+        assert_eq!(event, e.event);
+        let last = TOTAL_STEPS - 1;
+        let shift = dist(at(&with, 0, last), at(&without, 0, last));
+        assert!((e.agent_shift_m - shift).abs() <= 1e-12 * shift.max(1.0));
+    }
+    assert!(effects.iter().any(|e| e.agent_shift_m > 0.1));
+}
+
 /// FNV-1a, 64 bits.
 fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {

@@ -257,6 +257,38 @@ fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, family: &str) -
     })
 }
 
+/// The events of leader-event scenes `0..scenes` of generator seed `seed`
+/// ([`graph_build::synth::leader_event::effects`]): a dict of per-scene lists `leader_id`,
+/// `kind` (`"brake"`, `"accelerate"`, `"lane_change"`), `start_step` and `gap_m` (the
+/// leader's gap at the present, m) and `agent_shift_m` (how far the event moved the AGENT's
+/// final position, m).
+#[pyfunction]
+fn leader_events(py: Python<'_>, scenes: usize, seed: u64) -> PyResult<Bound<'_, PyDict>> {
+    use graph_build::synth::leader_event::{effects, EventKind};
+    guard(|| {
+        let all = to_py(py, py.detach(|| effects(seed, scenes)))?;
+        let out = PyDict::new(py);
+        let ids: Vec<String> = all.iter().map(|e| e.leader_id.0.clone()).collect();
+        let kinds: Vec<&str> = all
+            .iter()
+            .map(|e| match e.event.kind {
+                EventKind::Brake => "brake",
+                EventKind::Accelerate => "accelerate",
+                EventKind::LaneChange => "lane_change",
+            })
+            .collect();
+        out.set_item("leader_id", ids)?;
+        out.set_item("kind", kinds)?;
+        let start: Vec<usize> = all.iter().map(|e| e.event.start_step).collect();
+        out.set_item("start_step", start)?;
+        let gap: Vec<f64> = all.iter().map(|e| e.event.gap_m).collect();
+        out.set_item("gap_m", gap)?;
+        let shift: Vec<f64> = all.iter().map(|e| e.agent_shift_m).collect();
+        out.set_item("agent_shift_m", shift)?;
+        Ok(out)
+    })
+}
+
 /// A thread count from Python (`threads=`), resolved as every surface does
 /// ([`graph_build::batch::resolve_threads`]: 0..=1024, 0 = all cores, capped at the cores); a
 /// value that is not an integer in that range is an `ArgumentError` naming `threads`.
@@ -301,6 +333,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<engine::Engine>()?;
     m.add_function(wrap_pyfunction!(collate, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
+    m.add_function(wrap_pyfunction!(leader_events, m)?)?;
     m.add_function(wrap_pyfunction!(engine::gemm_gflops, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_sum_rows, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::csr_from_coo, m)?)?;

@@ -76,3 +76,67 @@ def test_the_ablation_cuts_only_the_trajectory_pathway() -> None:
     assert b["edge_t2a"].shape[1] > 0 and cut["edge_t2a"].shape == (2, 0)
     assert cut["edge_t2l"].shape == (2, 0) and cut["edge_t2l_attr"].shape[0] == 0
     assert torch.equal(cut["edge_a2a"], b["edge_a2a"])
+
+
+def _tool(name: str):  # type: ignore[no-untyped-def]
+    tool_spec = importlib.util.spec_from_file_location(name, REPO / "tools" / f"{name}.py")
+    assert tool_spec is not None and tool_spec.loader is not None
+    module = importlib.util.module_from_spec(tool_spec)
+    tool_spec.loader.exec_module(module)
+    return module
+
+
+def test_the_probe_checks_hold_on_built_graphs_and_catch_a_shifted_node() -> None:
+    """``tools/pathway_probe.py``, parts 1-3: on generated leader-event graphs the leader's TCN
+    input and trajectory nodes are those of SPEC 3-4 (errors 0, 10 nodes with edges into the
+    AGENT); one node's time moved by a step is caught; with GATv2's attention vector zeroed
+    every score is equal, so the leader's share of the attention is its share of the edges."""
+    import cooptraj
+    import torch
+    from cooptraj import _native
+    from cooptraj.nn import CoopTrajNet, config_from_preset
+
+    probe = _tool("pathway_probe")
+    events = _native.leader_events(2, 5)
+    ds = cooptraj.SyntheticDataset(
+        scenes=2, generator_seed=5, family="leader-event", mode="eval", theta_gt=1.0, theta_type=1.0
+    )
+    torch.manual_seed(0)
+    model = CoopTrajNet(config_from_preset("tiny")).eval()
+    for i in range(2):
+        b = cooptraj.to_torch(ds.batch([i]))
+        (leader,) = probe.leader_rows(b, [events["leader_id"][i]])
+        assert leader >= 0 and int(b["actor_kind"][leader]) == _native.TRAJECTORY_KIND
+        with torch.no_grad():
+            tcn = model.tcn(b["actor_seq"])
+        c = probe.check_inputs(b, leader, tcn)
+        assert c["valid"] == 1 and c["future_err_m"] < 1e-3 and c["nodes"] == 10
+        assert c["node_steps_ok"] == 1 and c["node_pos_err_m"] < 1e-5
+        assert c["node_feature_err"] == 0 and c["t2a_edges_to_aoi"] == 10
+        shifted = dict(b)
+        node = int((b["traj_owner"] == leader).nonzero()[0, 0])
+        shifted["traj_t"] = b["traj_t"].clone()
+        shifted["traj_t"][node] += 1 / 30
+        bad = probe.check_inputs(shifted, leader, tcn)
+        assert bad["node_steps_ok"] == 0
+        with torch.no_grad():
+            model.t2a.att[0].att.zero_()
+        mass, edges = probe.attention_share(model, b, leader)
+        assert 0 < edges < 1 and math.isclose(mass, edges, rel_tol=1e-5)
+    assert set(events["kind"]) <= {"brake", "accelerate", "lane_change"}
+    assert all(21 <= s <= 45 for s in events["start_step"])
+
+
+def test_the_probe_gain_table_by_hand(tmp_path: Path) -> None:
+    probe = _tool("pathway_probe")
+    csv_path = _write(
+        tmp_path / "per_scene.csv", [[1.0, 1.0, 0.5], [1.0, 1.0, 1.5], [2.0, 2.0, 1.0]]
+    )
+    events = {"kind": ["brake", "brake", "accelerate"], "agent_shift_m": [3.0, 0.1, 1.0]}
+    table = probe.gain_table(str(csv_path), events)
+    rows = {line.split(" | ")[0].strip("| "): line for line in table[2:]}
+    # brake: III - I = -0.5 and +0.5: mean 0; accelerate: -1.0 (one scene, no interval)
+    assert "| kind brake | 2 | +0.0 ± " in rows["kind brake"]
+    assert rows["kind accelerate"] == "| kind accelerate | 1 | -100.0 ± nan | -100.0 ± nan |"
+    assert rows["shift ≥ 2 m"].startswith("| shift ≥ 2 m | 1 | -50.0")
+    assert rows["all"].startswith("| all | 3 | -33.3")

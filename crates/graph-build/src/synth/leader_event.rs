@@ -19,12 +19,13 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::road_network::RoadNetwork;
 use super::traffic::{self, Vehicle};
 use super::{assemble, WARM_UP_STEPS};
 use crate::error::{Error, Result};
-use crate::scene::{Scene, NOW_STEP, TOTAL_STEPS};
+use crate::scene::{Scene, TrackId, NOW_STEP, TOTAL_STEPS};
 
 /// The gap range of the leader at the present, metres (inclusive).
 pub const LEADER_GAP_M: (f64, f64) = (10.0, 40.0);
@@ -218,4 +219,37 @@ pub fn simulate(
              in {MAX_ATTEMPTS} simulations"
         ),
     })
+}
+
+/// A leader-event scene's event and how far it moved the AGENT: what an analysis of the
+/// cooperative pathway needs to know of a scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventEffect {
+    /// The event (simulation indices, kind, start).
+    pub event: LeaderEvent,
+    /// The leader's track id in the scene (its `actor_ids` entry in a graph).
+    pub leader_id: TrackId,
+    /// The distance between the AGENT's positions at the last step with the event and in the
+    /// counterfactual without it, metres: how much a transmitted trajectory can tell about the
+    /// AGENT's end point beyond the leader's history.
+    pub agent_shift_m: f64,
+}
+
+/// [`EventEffect`] of scenes `0..scenes` of the leader-event data set `seed` (the scenes
+/// `cooptraj synth --family leader-event` writes), in parallel, in index order.
+pub fn effects(seed: u64, scenes: usize) -> Result<Vec<EventEffect>> {
+    let net = super::network(seed);
+    (0..scenes)
+        .into_par_iter()
+        .map(|index| {
+            let (with, event) = simulate(&net, seed, index, true)?;
+            let (without, _) = simulate(&net, seed, index, false)?;
+            let (a, b) = (with.xy_m[TOTAL_STEPS - 1], without.xy_m[TOTAL_STEPS - 1]);
+            Ok(EventEffect {
+                leader_id: with.track_ids[event.leader_track].clone(),
+                event,
+                agent_shift_m: (a[0] - b[0]).hypot(a[1] - b[1]),
+            })
+        })
+        .collect()
 }

@@ -56,6 +56,13 @@ def synth(out: str, scenes: int, seed: int, family: str = "default") -> int:
     or ``"leader-event"``; another name raises ``ArgumentError``) (``forecasting/*.csv`` +
     ``map_files/``) into ``out``, in place (not atomic as a whole); returns the number written."""
 
+def leader_events(scenes: int, seed: int) -> Dict[str, List[Any]]:
+    """The events of leader-event scenes ``0..scenes`` of generator ``seed`` (the scenes of
+    ``synth(..., family="leader-event")``), simulated again with and without the event: per
+    scene ``leader_id`` (its ``actor_ids`` entry), ``kind`` (``"brake"``, ``"accelerate"``,
+    ``"lane_change"``), ``start_step`` (21..45), ``gap_m`` (10..40) and ``agent_shift_m`` (how far
+    the event moved the AGENT's final position, m)."""
+
 def csr_sum_rows(
     ptr: "np.ndarray", cols: "np.ndarray", x: "np.ndarray", out: "np.ndarray", threads: int
 ) -> None:
