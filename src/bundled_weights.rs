@@ -86,8 +86,11 @@ impl Weights {
         );
         if self.bundled {
             line.push_str(
-                "; the bundled small network was trained on synthetic scenes only: pass --weights \
-                 (or set COOPTRAJ_WEIGHTS) for a network trained on your data",
+                "; the bundled small network was trained on synthetic scenes only. On the 69 real \
+                 Argoverse scenes of docs/results.md its single best guess is no better than a \
+                 constant-velocity extrapolation (minFDE@1 7.6 m, about 5 m at K = 6) and \
+                 cooperative information does not help there: pass --weights (or set \
+                 COOPTRAJ_WEIGHTS) for a network trained on your data",
             );
         }
         line

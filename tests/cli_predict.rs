@@ -335,6 +335,7 @@ fn the_binary_finds_its_bundled_weights_when_copied_elsewhere() {
     };
     let (err, bundled, json) = run("bundled", None, None);
     assert!(err.contains("trained on synthetic scenes only"), "{err}");
+    assert!(err.contains("constant-velocity"), "{err}");
     assert!(
         json.contains(r#""weights":"bundled:small-synth-v2""#),
         "{json}"

@@ -140,3 +140,23 @@ def test_the_probe_gain_table_by_hand(tmp_path: Path) -> None:
     assert rows["kind accelerate"] == "| kind accelerate | 1 | -100.0 ± nan | -100.0 ± nan |"
     assert rows["shift ≥ 2 m"].startswith("| shift ≥ 2 m | 1 | -50.0")
     assert rows["all"].startswith("| all | 3 | -33.3")
+
+
+def test_baseline_lead_counts_what_each_model_supervises() -> None:
+    """``tools/baseline_lead.py``'s counts against the graphs: without cooperation every actor
+    with a future is supervised; when every candidate transmits its trajectory (theta 1, 1),
+    the supervised actors are exactly those with a future that are not candidates (not all 30
+    future steps), and the AOI transmits."""
+    import cooptraj
+    from conftest import MAPS, SCENES
+
+    lead = _tool("baseline_lead")
+    none = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", theta_gt=0.0)
+    every = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="train", theta_gt=1.0, theta_type=1.0)
+    a, b = lead.draws(none), lead.draws(every)
+    for i in range(len(none)):
+        valid = none[i]["gt_valid"]
+        assert a["actors"][i] == valid.any(axis=1).sum() and a["coop"][i] == 0
+        assert a["steps"][i] == valid.sum()
+        partial = valid.any(axis=1) & ~valid.all(axis=1)
+        assert b["actors"][i] == partial.sum() and b["aoi_coop"][i] == 1
