@@ -55,8 +55,12 @@ def test_short_run_learns_and_logs(tmp_path: Path) -> None:
     validated = [r for r in rows if r["val_I_minFDE6"]]
     assert [int(r["step"]) for r in validated] == [25, 50]
     for r in validated:
-        gap = float(r["val_III_minFDE6"]) - float(r["val_I_minFDE6"])
-        assert float(r["gap_III_I_minFDE6"]) == pytest.approx(gap, abs=1e-4)
+        for k in (6, 1):
+            gap = float(r[f"val_III_minFDE{k}"]) - float(r[f"val_I_minFDE{k}"])
+            assert float(r[f"gap_III_I_minFDE{k}"]) == pytest.approx(gap, abs=1e-4)
+        # the six most probable modes include the most probable one
+        for c in ("I", "III", "IV", "VI"):
+            assert float(r[f"val_{c}_minFDE1"]) >= float(r[f"val_{c}_minFDE6"])
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     state = load_checkpoint(out / "checkpoint.pt")
     assert state["step"] == 50 and state["samples_seen"] == 200
@@ -92,7 +96,8 @@ def test_baseline_ignores_cooperative_information(tmp_path: Path) -> None:
     argv = _tiny(tmp_path / "base", "--baseline", "--batch-size", "4", "--steps", "2")
     run([*argv, "--val-data", str(SCENES), "--val-every", "2"])
     row = _rows(tmp_path / "base")[-1]
-    assert float(row["gap_III_I_minFDE6"]) == 0.0 and float(row["gap_VI_IV_minFDE6"]) == 0.0
+    for k in (6, 1):
+        assert float(row[f"gap_III_I_minFDE{k}"]) == 0.0 == float(row[f"gap_VI_IV_minFDE{k}"])
     assert load_checkpoint(tmp_path / "base" / "checkpoint.pt")["model_config"]["baseline"]
 
 

@@ -109,10 +109,12 @@ class RunLog:
                 vseen, [_num(r[f"val_{name}_minFDE6"]) for r in val], "o-", ms=3, label=name
             )
         axes[1].set(xlabel="samples seen", ylabel="minFDE (K=6), m", title="validation minFDE")
-        for gap, a, b in GAPS:
-            axes[2].plot(vseen, [_num(r[gap]) for r in val], "o-", ms=3, label=f"{a} - {b}")
+        for gap, a, b, k in GAPS:  # a log of before K=1 gaps has no such column: blank
+            style = "o-" if k == 6 else "s--"
+            ys = [_num(r.get(gap)) for r in val]
+            axes[2].plot(vseen, ys, style, ms=3, label=f"{a} - {b}, K={k}")
         axes[2].axhline(0.0, color="grey", lw=0.5)
-        axes[2].set(xlabel="samples seen", ylabel="minFDE gap (K=6), m", title="cooperative gain")
+        axes[2].set(xlabel="samples seen", ylabel="minFDE gap, m", title="cooperative gain")
         for ax in axes[1:]:
             if val:
                 ax.legend()

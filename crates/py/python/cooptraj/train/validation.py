@@ -1,7 +1,8 @@
-"""Validation during training: K=6 minADE / minFDE / MR of the AOI at the paper's
-configurations I (theta 0), III (theta_gt 1, theta_type 1), IV (theta_AOI) and VI (theta_gt 1,
-theta_type 1, theta_AOI), all with beta 1, on one fixed subset of validation scenes, and the
-gaps III - I and VI - IV of K=6 minFDE (what the cooperative information buys).
+"""Validation during training: K=6 minADE / minFDE / MR and K=1 minFDE of the AOI at the
+paper's configurations I (theta 0), III (theta_gt 1, theta_type 1), IV (theta_AOI) and VI
+(theta_gt 1, theta_type 1, theta_AOI), all with beta 1, on one fixed subset of validation
+scenes, and the gaps III - I and VI - IV of minFDE at K=6 and K=1 (what the cooperative
+information buys).
 
 Every configuration is an eval-mode dataset with its own fixed seed, so a validation pass gives
 the same graphs whatever the step; the model runs in eval mode under ``torch.no_grad``. With
@@ -29,10 +30,11 @@ VAL_CONFIGS: Dict[str, Dict[str, object]] = {
     "IV": dict(theta_gt=0.0, theta_type=0.0, theta_aoi=True, seed=1004),
     "VI": dict(theta_gt=1.0, theta_type=1.0, theta_aoi=True, seed=1006),
 }
-#: The gaps logged: (name, configuration, minus configuration), of K=6 minFDE.
-GAPS = (("gap_III_I_minFDE6", "III", "I"), ("gap_VI_IV_minFDE6", "VI", "IV"))
-K = 6
-_METRICS = ("minADE6", "minFDE6", "MR6")
+#: The gaps logged: (name, configuration, minus configuration), of minFDE at K=6 and K=1.
+GAPS = tuple(
+    (f"gap_{a}_{b}_minFDE{k}", a, b, k) for k in (6, 1) for a, b in (("III", "I"), ("VI", "IV"))
+)
+_METRICS = ("minADE6", "minFDE6", "MR6", "minFDE1")
 
 
 def validation_columns() -> List[str]:
@@ -70,27 +72,29 @@ class Validator:
                     out.update(self._one(model, name, ds, share))
         finally:
             model.train(was_training)
-        for gap, a, b in GAPS:
-            out[gap] = out[f"val_{a}_minFDE6"] - out[f"val_{b}_minFDE6"]
+        for gap, a, b, k in GAPS:
+            out[gap] = out[f"val_{a}_minFDE{k}"] - out[f"val_{b}_minFDE{k}"]
         return out
 
     def _one(
         self, model: CoopTrajNet, name: str, ds: ArgoverseDataset, share: List[int]
     ) -> Dict[str, float]:
-        # sums of ade, fde, miss and the number of AOIs, in f64
-        sums = torch.zeros(4, dtype=torch.float64, device=self.device)
+        # sums of ade@6, fde@6, miss@6, fde@1 and the number of AOIs, in f64
+        sums = torch.zeros(5, dtype=torch.float64, device=self.device)
         for batch in eval_batches(ds, share, self.batch_size, self.threads):
             batch = to_device(batch, self.device)
-            e = aoi_errors(model(batch), batch, K)
+            pred = model(batch)
+            e, one = aoi_errors(pred, batch, 6), aoi_errors(pred, batch, 1)
             sums += torch.stack(
                 [
                     e.ade.sum(),
                     e.fde.sum(),
                     e.miss.sum(),
+                    one.fde.sum(),
                     torch.tensor(float(e.ade.numel()), device=e.ade.device),
                 ]
             ).to(sums)
         sums = sum_over_ranks(sums, self.dist).cpu()
-        n = float(sums[3])
-        mean = (sums[:3] / n).tolist() if n > 0 else [float("nan")] * 3
+        n = float(sums[4])
+        mean = (sums[:4] / n).tolist() if n > 0 else [float("nan")] * 4
         return {f"val_{name}_{m}": v for m, v in zip(_METRICS, mean)}
