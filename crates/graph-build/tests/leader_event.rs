@@ -157,14 +157,14 @@ fn effects_name_the_written_leader_and_measure_the_counterfactual_shift() {
     let dir = tempfile::tempdir().unwrap();
     let report = generate(dir.path(), (6, SEED, Family::LeaderEvent), |_| {}).unwrap();
     let net = network(SEED);
-    let effects = leader_event::effects(SEED, 6).unwrap();
+    let effects = leader_event::effects(&net, SEED, 6).unwrap();
     assert_eq!(effects.len(), 6);
     let one_thread = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
     assert_eq!(
-        one_thread.install(|| leader_event::effects(SEED, 6).unwrap()),
+        one_thread.install(|| leader_event::effects(&net, SEED, 6).unwrap()),
         effects
     );
     for (index, e) in effects.iter().enumerate() {

@@ -266,7 +266,8 @@ fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, family: &str) -
 fn leader_events(py: Python<'_>, scenes: usize, seed: u64) -> PyResult<Bound<'_, PyDict>> {
     use graph_build::synth::leader_event::{effects, EventKind};
     guard(|| {
-        let all = to_py(py, py.detach(|| effects(seed, scenes)))?;
+        let net = graph_build::synth::network(seed);
+        let all = to_py(py, py.detach(|| effects(&net, seed, scenes)))?;
         let out = PyDict::new(py);
         let ids: Vec<String> = all.iter().map(|e| e.leader_id.0.clone()).collect();
         let kinds: Vec<&str> = all

@@ -235,15 +235,15 @@ pub struct EventEffect {
     pub agent_shift_m: f64,
 }
 
-/// [`EventEffect`] of scenes `0..scenes` of the leader-event data set `seed` (the scenes
-/// `cooptraj synth --family leader-event` writes), in parallel, in index order.
-pub fn effects(seed: u64, scenes: usize) -> Result<Vec<EventEffect>> {
-    let net = super::network(seed);
+/// [`EventEffect`] of scenes `0..scenes` of the leader-event data set `seed` on `net` (the
+/// seed's network: the scenes `cooptraj synth --family leader-event` writes), in parallel, in
+/// index order.
+pub fn effects(net: &RoadNetwork, seed: u64, scenes: usize) -> Result<Vec<EventEffect>> {
     (0..scenes)
         .into_par_iter()
         .map(|index| {
-            let (with, event) = simulate(&net, seed, index, true)?;
-            let (without, _) = simulate(&net, seed, index, false)?;
+            let (with, event) = simulate(net, seed, index, true)?;
+            let (without, _) = simulate(net, seed, index, false)?;
             let (a, b) = (with.xy_m[TOTAL_STEPS - 1], without.xy_m[TOTAL_STEPS - 1]);
             Ok(EventEffect {
                 leader_id: with.track_ids[event.leader_track].clone(),

@@ -4,6 +4,7 @@ loader's errors name the file and the first mismatching tensor; atomic replaceme
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -380,7 +381,9 @@ def test_bundled_weights_load_and_predict(name: str, baseline: bool) -> None:
     """The committed default weights are a valid export of the ``small`` preset (the format has
     not drifted from the loader) and give finite predictions whose probabilities sum to 1."""
     model = cooptraj.load_model(BUNDLED / name)
-    assert model.config == config_from_preset("small", baseline=baseline)
+    # format version 1 exports: trained with A2A reading the module's entry
+    expected = config_from_preset("small", baseline=baseline)
+    assert model.config == dataclasses.replace(expected, a2a_reads="module_entry")
     assert count_parameters(model) == (370_846 if baseline else 450_398)
     ds = cooptraj.ArgoverseDataset(SCENES, MAPS, mode="eval", seed=0, theta_gt=1.0)
     batch = cooptraj.to_torch(ds.batch(range(len(ds))))
