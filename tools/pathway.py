@@ -13,6 +13,11 @@ below II. The verdict is printed as it comes out; nothing is tuned to it.
     python -m cooptraj.evaluate RUN/checkpoint.pt --synthetic 600 --generator-seed 1001 \\
         --family leader-event --out EVAL --no-sweeps --plot-scenes 0
     python tools/pathway.py EVAL/per_scene.csv [--out EVAL/pathway.md]
+
+``--capacity OTHER/per_scene.csv`` compares two models on the same scenes instead (run 7 of
+docs/results.md): this one's III against OTHER's I, paired by scene. With this model trained
+on configuration III's draws and OTHER on I's (``--train-draws``, ``--supervise aoi``), it asks
+whether the network can use others' trajectories at all when every sample carries them.
 """
 
 from __future__ import annotations
@@ -33,12 +38,12 @@ TARGET = 0.15
 
 
 def read(path: Path) -> Dict[str, np.ndarray]:
-    """``<config> minFDE@<k>`` columns of a per-scene CSV, metres."""
+    """``<config> minFDE@<k>`` columns of a per-scene CSV, metres, and ``scene`` (names)."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:
         raise SystemExit(f"{path}: no scenes")
-    out = {}
+    out = {"scene": np.array([r["scene"] for r in rows])}
     for c in CONFIGS:
         for k in (6, 1):
             col = f"{c} minFDE@{k}"
@@ -55,20 +60,50 @@ def paired(a: np.ndarray, b: np.ndarray) -> Tuple[float, float]:
     return float(d.mean()), half
 
 
+def gap_cell(a: np.ndarray, b: np.ndarray, reference: np.ndarray) -> str:
+    """``a - b`` in cm with its interval, and relative to ``reference``'s mean."""
+    mean, half = paired(a, b)
+    return f"{100 * mean:+.1f} ± {100 * half:.1f} cm ({100 * mean / reference.mean():+.1f} %)"
+
+
+def capacity_report(
+    mine: Dict[str, np.ndarray], other: Dict[str, np.ndarray]
+) -> Tuple[List[str], bool]:
+    """This model's III against ``other``'s I on the same scenes: the markdown lines, and
+    whether III is below I by at least :data:`TARGET` at both K with an interval excluding
+    zero."""
+    if not np.array_equal(mine["scene"], other["scene"]):
+        raise SystemExit("--capacity: the two per-scene tables hold different scenes")
+    n = len(mine["scene"])
+    lines = [f"{n} scenes.", "", "| K | other at I | this at III | this at I | III - other's I |"]
+    lines.append("|---|---:|---:|---:|---|")
+    holds = True
+    for k in (6, 1):
+        ref, iii = other[f"I minFDE@{k}"], mine[f"III minFDE@{k}"]
+        own_i = mine[f"I minFDE@{k}"]
+        cell = gap_cell(iii, ref, ref)
+        lines.append(f"| {k} | {ref.mean():.3f} | {iii.mean():.3f} | {own_i.mean():.3f} | {cell} |")
+        gain, half = paired(iii, ref)
+        holds &= -gain >= TARGET * ref.mean() and gain + half < 0
+    verdict = "holds" if holds else "does NOT hold"
+    lines += [
+        "",
+        f"minFDE in metres; the gap in cm, paired over scenes, 95 % interval. III below the "
+        f"other model's I by >= {TARGET:.0%} at K = 6 and K = 1, interval excluding zero: "
+        f"{verdict}.",
+    ]
+    return lines, holds
+
+
 def report(cols: Dict[str, np.ndarray]) -> Tuple[List[str], bool]:
     """The markdown lines, and whether the finding holds."""
-    n = len(next(iter(cols.values())))
+    n = len(cols["scene"])
     lines = [f"{n} scenes.", "", "| K | I | II | III | III - I | III - II | II - I |"]
     lines.append("|---|---:|---:|---:|---|---|---|")
     holds = True
     for k in (6, 1):
         i, ii, iii = (cols[f"{c} minFDE@{k}"] for c in CONFIGS)
-        cells = []
-        for a, b in ((iii, i), (iii, ii), (ii, i)):
-            mean, half = paired(a, b)
-            cells.append(
-                f"{100 * mean:+.1f} ± {100 * half:.1f} cm ({100 * mean / i.mean():+.1f} %)"
-            )
+        cells = [gap_cell(a, b, i) for a, b in ((iii, i), (iii, ii), (ii, i))]
         lines.append(
             f"| {k} | {i.mean():.3f} | {ii.mean():.3f} | {iii.mean():.3f} | "
             + " | ".join(cells)
@@ -91,8 +126,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("per_scene", type=Path, help="per_scene.csv of python -m cooptraj.evaluate")
     ap.add_argument("--out", type=Path, help="also write the table (markdown) here")
+    ap.add_argument(
+        "--capacity", type=Path, metavar="OTHER", help="compare III against OTHER's I instead"
+    )
     args = ap.parse_args(argv)
-    lines, holds = report(read(args.per_scene))
+    cols = read(args.per_scene)
+    if args.capacity is not None:
+        lines, holds = capacity_report(cols, read(args.capacity))
+    else:
+        lines, holds = report(cols)
     text = "\n".join(lines) + "\n"
     sys.stdout.write(text)
     if args.out is not None:

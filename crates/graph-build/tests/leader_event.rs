@@ -180,6 +180,16 @@ fn effects_name_the_written_leader_and_measure_the_counterfactual_shift() {
     assert!(effects.iter().any(|e| e.agent_shift_m > 0.1));
 }
 
+#[test]
+fn effects_refuse_a_scene_count_outside_their_range() {
+    let net = network(SEED);
+    for scenes in [0, leader_event::MAX_EFFECT_SCENES + 1, usize::MAX] {
+        let err = leader_event::effects(&net, SEED, scenes).unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("scenes") && text.contains("100000"), "{text}");
+    }
+}
+
 /// FNV-1a, 64 bits.
 fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 from typing import List
 
+import pytest
 from conftest import REPO
 
 TOOL = REPO / "tools" / "pathway.py"
@@ -94,10 +95,14 @@ def test_the_probe_checks_hold_on_built_graphs_and_catch_a_shifted_node() -> Non
     import cooptraj
     import torch
     from cooptraj import _native
+    from cooptraj.errors import ArgumentError
     from cooptraj.nn import CoopTrajNet, config_from_preset
 
     probe = _tool("pathway_probe")
     events = _native.leader_events(2, 5)
+    for bad in (0, 100_001):
+        with pytest.raises(ArgumentError, match="scenes"):
+            _native.leader_events(bad, 5)
     ds = cooptraj.SyntheticDataset(
         scenes=2, generator_seed=5, family="leader-event", mode="eval", theta_gt=1.0, theta_type=1.0
     )
@@ -160,3 +165,21 @@ def test_baseline_lead_counts_what_each_model_supervises() -> None:
         assert a["steps"][i] == valid.sum()
         partial = valid.any(axis=1) & ~valid.all(axis=1)
         assert b["actors"][i] == partial.sum() and b["aoi_coop"][i] == 1
+
+
+def test_capacity_compares_this_models_iii_with_the_others_i(tmp_path: Path) -> None:
+    # This model's III is 20 % below the other's I on every scene (its own I is worse, which
+    # the verdict ignores): holds. Against an other whose I equals this III: does not hold.
+    # Tables of different scenes are refused. By hand: d = -0.4 - 0.0025 k, mean -0.41125 m,
+    # half-width 1.96 * 0.0025 * std(0..9) / sqrt(10) = 0.47 cm.
+    mine = _write(tmp_path / "mine.csv", [[3.0, 3.0, 1.6 + 0.01 * k] for k in range(10)])
+    other = _write(tmp_path / "other.csv", [[2.0 + 0.0125 * k, 9.0, 9.0] for k in range(10)])
+    out = tmp_path / "capacity.md"
+    assert pathway.main([str(mine), "--capacity", str(other), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "holds." in text and "| 6 | 2.056 | 1.645 | 3.000 | -41.1 ± 0.5 cm (-20.0 %) |" in text
+    same = _write(tmp_path / "same.csv", [[1.6 + 0.01 * k, 9.0, 9.0] for k in range(10)])
+    assert pathway.main([str(mine), "--capacity", str(same)]) == 1
+    short = _write(tmp_path / "short.csv", [[2.0, 9.0, 9.0] for _ in range(9)])
+    with pytest.raises(SystemExit, match="different scenes"):
+        pathway.main([str(mine), "--capacity", str(short)])

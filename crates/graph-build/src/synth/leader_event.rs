@@ -235,10 +235,21 @@ pub struct EventEffect {
     pub agent_shift_m: f64,
 }
 
+/// The most scenes [`effects`] takes at once (each is simulated twice, about 0.2 s on one
+/// core, and its result is kept in memory).
+pub const MAX_EFFECT_SCENES: usize = 100_000;
+
 /// [`EventEffect`] of scenes `0..scenes` of the leader-event data set `seed` on `net` (the
 /// seed's network: the scenes `cooptraj synth --family leader-event` writes), in parallel, in
-/// index order.
+/// index order. `scenes` lies in `1..=MAX_EFFECT_SCENES`; outside, an
+/// [`Error::InvalidArgument`] naming `scenes`.
 pub fn effects(net: &RoadNetwork, seed: u64, scenes: usize) -> Result<Vec<EventEffect>> {
+    if !(1..=MAX_EFFECT_SCENES).contains(&scenes) {
+        return Err(Error::InvalidArgument {
+            name: "scenes",
+            detail: format!("{scenes} is outside 1..={MAX_EFFECT_SCENES}"),
+        });
+    }
     (0..scenes)
         .into_par_iter()
         .map(|index| {

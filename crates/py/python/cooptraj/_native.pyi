@@ -61,7 +61,8 @@ def leader_events(scenes: int, seed: int) -> Dict[str, List[Any]]:
     ``synth(..., family="leader-event")``), simulated again with and without the event: per
     scene ``leader_id`` (its ``actor_ids`` entry), ``kind`` (``"brake"``, ``"accelerate"``,
     ``"lane_change"``), ``start_step`` (21..45), ``gap_m`` (10..40) and ``agent_shift_m`` (how far
-    the event moved the AGENT's final position, m)."""
+    the event moved the AGENT's final position, m). ``scenes`` lies in 1..100,000 (each is
+    simulated twice); outside, :class:`ArgumentError` naming it."""
 
 def csr_sum_rows(
     ptr: "np.ndarray", cols: "np.ndarray", x: "np.ndarray", out: "np.ndarray", threads: int

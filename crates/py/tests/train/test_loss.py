@@ -10,7 +10,7 @@ import pytest
 import torch
 from conftest import MAPS, SCENES, one_actor
 from cooptraj.nn import CoopTrajNet, config_from_preset
-from cooptraj.train.loss import best_mode, loss_counts, trajectory_loss
+from cooptraj.train.loss import best_mode, loss_counts, predicted_actors, trajectory_loss
 
 
 def test_loss_hand_computed() -> None:
@@ -63,3 +63,26 @@ def test_rank_shares_of_the_batch_counts_give_the_whole_batchs_gradient() -> Non
     assert torch.allclose((ranks[0] + ranks[1]) / 2, want, rtol=1e-4, atol=1e-6)
     own = [grads(trajectory_loss(model(b), b).total) for b in parts]
     assert not torch.allclose((own[0] + own[1]) / 2, want, rtol=1e-3, atol=1e-5)
+
+
+def test_aoi_only_is_the_loss_of_the_aoi_alone() -> None:
+    # ``aoi_only`` equals the plain SPEC 5 loss of the same batch with every other actor's
+    # future marked unobserved (so it is not predicted): same total, actors and steps.
+    torch.manual_seed(0)
+    model = CoopTrajNet(config_from_preset("tiny"))
+    ds = cooptraj.ArgoverseDataset(
+        SCENES, MAPS, mode="eval", seed=1, theta_gt=0.5, theta_type=0.5
+    )  # the AOI transmits nothing, some others do
+    batch = cooptraj.to_torch(ds.batch([0, 1, 2]))
+    pred = model(batch)
+    aoi = batch["actor_is_aoi"]
+    assert int(aoi.sum()) == 3 and int(predicted_actors(batch).sum()) > 3
+    masked = dict(batch, gt_valid=batch["gt_valid"] & aoi[:, None])
+    want = trajectory_loss(pred, masked)
+    got = trajectory_loss(pred, batch, aoi_only=True)
+    assert (
+        (got.actors, got.steps) == (want.actors, want.steps) == (3, int(masked["gt_valid"].sum()))
+    )
+    assert torch.equal(got.total, want.total)
+    assert loss_counts(batch, aoi_only=True).tolist() == [float(got.steps), 3.0]
+    assert not torch.equal(trajectory_loss(pred, batch).total, got.total)

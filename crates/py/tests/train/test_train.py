@@ -7,13 +7,14 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import math
 import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Tuple
 
 import pytest
 import torch
@@ -21,7 +22,7 @@ from conftest import MAPS, PY_SRC, SCENES
 from cooptraj.nn import ModelConfig, config_from_preset
 from cooptraj.train import TrainSetupError, main, run
 from cooptraj.train.checkpoint import CheckpointError, load_checkpoint
-from cooptraj.train.data import epoch_batches, split_scenes
+from cooptraj.train.data import DataError, epoch_batches, split_scenes
 
 FIXTURE_DATA = ["--data", str(SCENES), "--maps", str(MAPS)]
 
@@ -299,3 +300,71 @@ def test_train_beta_fixes_the_retiming_of_every_cooperative_actor(tmp_path: Path
     for bad in ("-0.5", "4.5"):
         _fails_before_training(tmp_path, [*FIXTURE_DATA, "--train-beta", bad], TrainSetupError,
                                "--train-beta")  # fmt: skip
+
+
+def test_train_draws_give_every_sample_one_table_configuration(tmp_path: Path) -> None:
+    """``--train-draws III``: in every sample the AOI transmits nothing and every other actor
+    with its whole future observed (a SPEC 2 candidate) transmits its trajectory, at beta 1
+    (nodes on the ground truth). ``I``: nobody transmits; ``IV``: the AOI alone, a path;
+    ``0.5:1``: half the others, trajectories. The Baseline refuses any configuration but I;
+    a malformed value is an error naming it."""
+    import numpy as np
+    from cooptraj.train.cli import prepare
+
+    def kinds(draws: str) -> List[Tuple[int, List[int], List[int]]]:
+        argv = [*_tiny(tmp_path / "run"), "--steps", "1", "--batch-size", "2"]
+        spec = prepare([*argv, "--train-draws", draws])
+        assert spec.train_dataset is not None
+        out = []
+        for i in range(len(spec.train_dataset)):
+            s = spec.train_dataset[i]
+            aoi = int(np.flatnonzero(s["actor_is_aoi"])[0])
+            full = s["gt_valid"].all(axis=1)
+            others = [a for a in range(len(full)) if a != aoi]
+            out.append(
+                (
+                    int(s["actor_kind"][aoi]),
+                    [int(s["actor_kind"][a]) for a in others if full[a]],
+                    [int(s["actor_kind"][a]) for a in others if not full[a]],
+                )
+            )
+            if draws == "III":
+                steps = np.rint(s["traj_t"] * 30).astype(int) - 1
+                truth = s["gt_future"][s["traj_owner"], steps]
+                assert len(s["traj_pos"]) and np.abs(s["traj_pos"] - truth).max() < 1e-4
+        return out
+
+    for aoi, candidates, rest in kinds("III"):
+        assert aoi == 0 and candidates and set(candidates) == {2} and set(rest) <= {0}
+    assert all(a == 0 and set(c + r) <= {0} for a, c, r in kinds("I"))
+    assert all(a == 1 and set(c + r) <= {0} for a, c, r in kinds("IV"))
+    # G:T: round(G * candidates) others transmit (SPEC 2 rounding), round(T * that) of them
+    # trajectories, the AOI nothing.
+    for aoi, candidates, rest in kinds("0.5:1"):
+        sent = sum(k == 2 for k in candidates)
+        assert aoi == 0 and set(candidates) <= {0, 2} and set(rest) <= {0}
+        assert sent == math.floor(0.5 * len(candidates) + 0.5)
+    _fails_before_training(tmp_path, [*FIXTURE_DATA, "--baseline", "--train-draws", "III"],
+                           DataError, "--train-draws III", "configuration I")  # fmt: skip
+    for bad, needle in (("VII", "unknown configuration"), ("2:1", "[0, 1]"), ("a:b", "G:T"),
+                        ("1:1:1", "G:T")):  # fmt: skip
+        _fails_before_training(tmp_path, [*FIXTURE_DATA, "--train-draws", bad], DataError, needle)
+
+
+def test_supervise_aoi_reaches_the_training_loss(tmp_path: Path) -> None:
+    """``--supervise aoi`` (a departure from SPEC 5; the loss itself is tested in test_loss.py)
+    changes the first step's loss, from the same weights on the same batch, and stays finite;
+    a resume asking for the other setting is refused."""
+    from cooptraj.train.cli import prepare
+
+    first = {}
+    for who in ("all", "aoi"):
+        out = tmp_path / who
+        run(_tiny(out, "--steps", "2", "--batch-size", "2", "--supervise", who, "--val-every",
+                  "0", "--ckpt-every", "1"))  # fmt: skip
+        rows = _rows(out)
+        assert len(rows) == 2 and all(math.isfinite(float(r["loss"])) for r in rows)
+        first[who] = float(rows[0]["loss"])
+    assert first["aoi"] != first["all"]
+    with pytest.raises(TrainSetupError, match="--supervise all differs"):
+        prepare(["--resume", str(tmp_path / "aoi" / "checkpoint.pt"), "--supervise", "all"])

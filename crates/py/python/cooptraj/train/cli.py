@@ -24,7 +24,7 @@ from ..data.synth_cache import FAMILIES
 from ..errors import ArgumentError, CooptrajError
 from ..nn.config import PRESETS, ModelConfig, config_from_preset
 from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
-from .data import DataError, SceneFolder, fixed_subset, split_scenes
+from .data import PAPER_DRAWS, DataError, SceneFolder, fixed_subset, split_scenes
 from .ddp import environment
 from .loop import CHECKPOINT_NAME, RunSpec, TrainResult, train
 
@@ -52,6 +52,8 @@ DEFAULTS: Dict[str, Any] = dict(
     generator_seed=0,
     family="default",
     train_beta=None,  # None: the paper's augmentation, U[0, 2) per cooperative actor
+    train_draws=PAPER_DRAWS,  # or a Table I configuration's draws (departs from SPEC 5)
+    supervise="all",  # "aoi": only the AOI carries loss (departs from SPEC 5)
     val_data=None,
     val_maps=None,
     val_synthetic=None,
@@ -66,7 +68,17 @@ DEFAULTS: Dict[str, Any] = dict(
 #: Arguments of one invocation only, never taken from a checkpoint's training configuration.
 _PER_INVOCATION = ("resume", "stop_at", "debug_dir", "progress")
 #: Arguments that fix a run: resuming with another value is an error.
-_FIXED = ("seed", "batch_size", "lr", "steps", "train_beta", "val_split", "val_seed")
+_FIXED = (
+    "seed",
+    "batch_size",
+    "lr",
+    "steps",
+    "train_beta",
+    "train_draws",
+    "supervise",
+    "val_split",
+    "val_seed",
+)
 #: Argument groups taken as a whole: from the command line if any of them is given there.
 _GROUPS = (
     ("data", "maps", "synthetic", "generator_seed", "family"),
@@ -132,6 +144,19 @@ def _parser() -> argparse.ArgumentParser:
         metavar="B",
         help="fix the re-timing factor of every cooperative actor in training, 0..4 (default: "
         "the paper's augmentation, U[0, 2) per actor; a fixed value departs from SPEC 5)",
+    )
+    d.add_argument(
+        "--train-draws",
+        metavar="DRAWS",
+        help="cooperative draws in training: 'paper' (default, random theta per sample), a "
+        "Table I configuration I..VI, or G:T (theta_gt, theta_type in [0, 1], the AOI sending "
+        "nothing), drawn as evaluation does (beta --train-beta or 1; departs from SPEC 5)",
+    )
+    d.add_argument(
+        "--supervise",
+        choices=("all", "aoi"),
+        help="actors that carry loss: 'all' predicted actors (default, SPEC 5) or only each "
+        "scene's AOI (departs from SPEC 5)",
     )
     v = p.add_argument_group("validation")
     v.add_argument("--val-data", metavar="DIR", help="validation scene folder")
@@ -269,7 +294,9 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     )
     if a["train_beta"] is not None and not 0.0 <= a["train_beta"] <= 4.0:
         raise TrainSetupError(f"--train-beta must lie in [0, 4], got {a['train_beta']}")
-    train_dataset = train_folder.training_dataset(a["seed"], config.baseline, a["train_beta"])
+    train_dataset = train_folder.training_dataset(
+        a["seed"], config.baseline, a["train_beta"], a["train_draws"]
+    )
     n = len(train_dataset)
     train_indices = list(range(n))
     val_folder: Optional[SceneFolder] = None

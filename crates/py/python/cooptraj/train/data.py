@@ -19,6 +19,8 @@ from ..data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torc
 
 __all__ = [
     "DataError",
+    "PAPER_DRAWS",
+    "parse_draws",
     "SceneFolder",
     "epoch_batches",
     "epoch_order",
@@ -26,6 +28,9 @@ __all__ = [
     "split_scenes",
     "to_device",
 ]
+
+#: ``--train-draws`` default: the paper's random draws per sample (SPEC 5).
+PAPER_DRAWS = "paper"
 
 # Stream tags for the seeded generators (the epoch order uses (seed, epoch) as BatchLoader does).
 _SPLIT_STREAM = 0x5B17
@@ -77,14 +82,57 @@ class SceneFolder:
         return ArgoverseDataset(self.scenes, self.maps, **kwargs)
 
     def training_dataset(
-        self, seed: int, baseline: bool, beta: Optional[float] = None
+        self,
+        seed: int,
+        baseline: bool,
+        beta: Optional[float] = None,
+        draws: str = PAPER_DRAWS,
     ) -> ArgoverseDataset:
         """The paper's training draws (mode "train"); the Baseline never gets cooperative
         information (theta_gt 0), so every actor is predicted and carries loss. ``beta`` fixes
         the re-timing factor of every cooperative actor (in [0, 4]; ``None``: the paper's
-        augmentation, U[0, 2) per actor)."""
-        extra: Dict[str, Any] = {"theta_gt": 0.0} if baseline else {}
-        return self.dataset(mode="train", seed=seed, beta=beta, **extra)
+        augmentation, U[0, 2) per actor).
+
+        ``draws`` other than :data:`PAPER_DRAWS` gives every sample evaluation-style draws
+        (the AOI never drawn by theta_gt; beta ``beta`` or 1), a departure from SPEC 5 for
+        controlled experiments (runs 7 and 8 of docs/results.md): a Table I configuration
+        (``I`` ... ``VI``), or ``G:T``, theta_gt ``G`` and theta_type ``T`` (each in [0, 1]) with
+        the AOI sending nothing, so that a random ``G`` of the others transmit, ``T`` of them
+        trajectories, drawn anew every epoch."""
+        if draws == PAPER_DRAWS:
+            extra: Dict[str, Any] = {"theta_gt": 0.0} if baseline else {}
+            return self.dataset(mode="train", seed=seed, beta=beta, **extra)
+        theta_gt, theta_type, theta_aoi = parse_draws(draws)
+        if baseline and (theta_gt > 0.0 or theta_aoi):
+            raise DataError(f"--train-draws {draws}: the Baseline trains on configuration I only")
+        return self.dataset(
+            mode="eval",
+            seed=seed,
+            theta_gt=theta_gt,
+            theta_type=theta_type,
+            theta_aoi=theta_aoi,
+            beta=1.0 if beta is None else beta,
+        )
+
+
+def parse_draws(draws: str) -> Tuple[float, float, bool]:
+    """``(theta_gt, theta_type, theta_aoi)`` of a ``--train-draws`` value other than
+    :data:`PAPER_DRAWS`: a Table I configuration's name or ``G:T``."""
+    from ..evaluate.configs import config_by_name
+
+    if ":" in draws:
+        try:
+            gt, ty = (float(v) for v in draws.split(":"))
+        except ValueError:
+            raise DataError(f"--train-draws {draws}: expected G:T, two numbers") from None
+        if not (0.0 <= gt <= 1.0 and 0.0 <= ty <= 1.0):
+            raise DataError(f"--train-draws {draws}: G and T must lie in [0, 1]")
+        return gt, ty, False
+    try:
+        c = config_by_name(draws)
+    except ValueError as e:
+        raise DataError(f"--train-draws: {e}") from None
+    return c.theta_gt, c.theta_type, c.theta_aoi
 
 
 def split_scenes(n: int, fraction: float, seed: int) -> tuple[List[int], List[int]]:

@@ -155,7 +155,9 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
     ds = spec.train_dataset
     if ds is None:
         baseline = spec.model_config.baseline
-        ds = spec.train_folder.training_dataset(seed, baseline, a["train_beta"]).load_maps()
+        ds = spec.train_folder.training_dataset(
+            seed, baseline, a["train_beta"], a["train_draws"]
+        ).load_maps()
     names = {Path(p).stem: i for i, p in enumerate(ds.scene_paths)}
     validator = None
     if spec.val_folder is not None and a["val_every"] > 0:
@@ -206,6 +208,7 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
     rates: List[float] = []
     last_loss = float("nan")
     val_every, ckpt_every = a["val_every"], a["ckpt_every"]
+    aoi_only = a["supervise"] == "aoi"
     net.train()
     with _StopRequest() as stop:
         t_last = time.perf_counter()
@@ -221,9 +224,9 @@ def _train(spec: RunSpec, d: Dist) -> TrainResult:
                     lr = optimizer.param_groups[0]["lr"]
                     totals = None
                     if d.enabled:  # SPEC 5 divides by the whole batch's counts, not a rank's
-                        counts = sum_over_ranks(loss_counts(batch), d) / d.world
+                        counts = sum_over_ranks(loss_counts(batch, aoi_only), d) / d.world
                         totals = (float(counts[0]), float(counts[1]))
-                    terms = trajectory_loss(net(batch), batch, totals)
+                    terms = trajectory_loss(net(batch), batch, totals, aoi_only)
                     optimizer.zero_grad(set_to_none=True)
                     terms.total.backward()
                     optimizer.step()

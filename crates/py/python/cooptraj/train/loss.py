@@ -31,9 +31,11 @@ class LossTerms:
     steps: int
 
 
-def predicted_actors(batch: Mapping[str, Tensor]) -> Tensor:
-    """Boolean [A]: not a trajectory actor, and at least one valid future step."""
-    return (batch["actor_kind"] != TRAJECTORY_KIND) & batch["gt_valid"].any(dim=1)
+def predicted_actors(batch: Mapping[str, Tensor], aoi_only: bool = False) -> Tensor:
+    """Boolean [A]: not a trajectory actor, and at least one valid future step; with
+    ``aoi_only`` (``--supervise aoi``, a departure from SPEC 5) also the scene's AOI."""
+    keep = (batch["actor_kind"] != TRAJECTORY_KIND) & batch["gt_valid"].any(dim=1)
+    return keep & batch["actor_is_aoi"] if aoi_only else keep
 
 
 def best_mode(traj: Tensor, gt: Tensor, valid: Tensor) -> Tensor:
@@ -49,17 +51,20 @@ def best_mode(traj: Tensor, gt: Tensor, valid: Tensor) -> Tensor:
     return torch.linalg.vector_norm(end_pred - end_gt, dim=2).argmin(dim=1)
 
 
-def loss_counts(batch: Mapping[str, Tensor]) -> Tensor:
+def loss_counts(batch: Mapping[str, Tensor], aoi_only: bool = False) -> Tensor:
     """``[valid steps, predicted actors]`` of ``batch`` (float64, on its device): what
     :func:`trajectory_loss` divides by. Under DDP the ranks all-reduce them, so that each rank
     divides by its share of the whole batch's counts (SPEC 5 is per batch, not per rank)."""
-    keep = predicted_actors(batch)
+    keep = predicted_actors(batch, aoi_only)
     steps = batch["gt_valid"][keep].sum()
     return torch.stack([steps, keep.sum()]).to(torch.float64)
 
 
 def trajectory_loss(
-    pred: Prediction, batch: Mapping[str, Tensor], totals: Optional[Tuple[float, float]] = None
+    pred: Prediction,
+    batch: Mapping[str, Tensor],
+    totals: Optional[Tuple[float, float]] = None,
+    aoi_only: bool = False,
 ) -> LossTerms:
     """SPEC 5: ``L_pos`` = SmoothL1 (beta 1, summed over x and y) of the best mode over valid
     steps, summed over predicted actors and divided by their valid steps; ``L_cls`` =
@@ -69,8 +74,8 @@ def trajectory_loss(
     ``totals`` = (valid steps, predicted actors) to divide by instead of this batch's own: under
     DDP, where the gradients are averaged over ``world`` ranks, each rank passes the whole
     batch's :func:`loss_counts` divided by ``world``; the averaged gradient is then the one of
-    the whole batch's loss."""
-    keep = predicted_actors(batch)
+    the whole batch's loss. ``aoi_only``: see :func:`predicted_actors`."""
+    keep = predicted_actors(batch, aoi_only)
     traj, logits = pred.traj[keep], pred.logits[keep]
     gt, valid = batch["gt_future"][keep], batch["gt_valid"][keep]
     n = int(keep.sum())
