@@ -271,3 +271,25 @@ def test_device_cuda_without_cuda_exits_1_naming_it(
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["error: --device cuda: no CUDA device is available"]
     assert not out.exists()
+
+
+def test_the_shipped_leader_event_model_reproduces_the_pathway_finding(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``models/tiny-leader-event-mixed`` (run 8 of docs/results.md), evaluated as the docs say
+    on 100 scenes of a generator seed no run used (3003): ``table.csv`` has the columns of
+    ``docs/results.csv``, and others' trajectories (III) beat no cooperative information (I)
+    by a clear margin at both K (600 scenes of seeds 1001 and 2002 give 20 % and 36 %)."""
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "out"
+    model = REPO / "models" / "tiny-leader-event-mixed"
+    args = [str(model), "--synthetic", "100", "--generator-seed", "3003"]
+    args += ["--family", "leader-event", "--threads", "1", "--out", str(out)]
+    assert main([*args, "--no-sweeps", "--plot-scenes", "0"]) == 0
+    with open(REPO / "docs" / "results.csv", newline="") as f:
+        assert next(csv.reader(f)) == COLUMNS
+    rows = {r["config"]: r for r in _read_csv(out / "table.csv")}
+    assert list(rows) == CONFIGS
+    for k, gain in (("6", 0.10), ("1", 0.20)):
+        i, iii = float(rows["I"][f"minFDE@{k}"]), float(rows["III"][f"minFDE@{k}"])
+        assert iii < (1.0 - gain) * i, (k, i, iii)
