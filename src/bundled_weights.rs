@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use infer::export::Export;
+use infer::trained_on::TrainedOn;
 use infer::Model;
 
 use crate::CliError;
@@ -37,6 +38,8 @@ pub struct Weights {
     pub label: String,
     /// Whether these are the bundled weights (trained on synthetic scenes only).
     pub bundled: bool,
+    /// What the export records of its training scenes.
+    pub trained_on: Option<TrainedOn>,
 }
 
 /// The export folder `--weights DIR` or `$COOPTRAJ_WEIGHTS` names; `None`: the bundled weights.
@@ -50,14 +53,16 @@ pub fn chosen_folder(arg: Option<&Path>) -> Option<PathBuf> {
 pub fn load(arg: Option<&Path>) -> Result<Weights, CliError> {
     match chosen_folder(arg) {
         Some(dir) => {
-            let model = Model::load(&dir).map_err(|source| CliError::Weights {
+            let weights_error = |source| CliError::Weights {
                 path: dir.clone(),
                 source,
-            })?;
+            };
+            let export = Export::open(&dir).map_err(weights_error)?;
             Ok(Weights {
-                model,
+                model: Model::from_export(&export).map_err(weights_error)?,
                 label: dir.display().to_string(),
                 bundled: false,
+                trained_on: export.trained_on,
             })
         }
         None => {
@@ -67,14 +72,15 @@ pub fn load(arg: Option<&Path>) -> Result<Weights, CliError> {
                 model: Model::from_export(&export)?,
                 label: format!("bundled:{BUNDLED_NAME}"),
                 bundled: true,
+                trained_on: export.trained_on,
             })
         }
     }
 }
 
 impl Weights {
-    /// One line for stderr: which weights, their size, and for the bundled ones what they were
-    /// trained on.
+    /// One line for stderr: which weights, their size, what they were trained on where the
+    /// export records it, and for the bundled ones what to expect of them on real data.
     pub fn describe(&self) -> String {
         let arch = &self.model.architecture;
         let mut line = format!(
@@ -84,6 +90,9 @@ impl Weights {
             arch.d,
             if arch.baseline { ", Baseline" } else { "" }
         );
+        if let (false, Some(scenes)) = (self.bundled, &self.trained_on) {
+            line.push_str(&format!("; trained on {scenes}"));
+        }
         if self.bundled {
             line.push_str(
                 "; the bundled small network was trained on synthetic scenes only. On the 69 real \

@@ -347,6 +347,11 @@ fn the_binary_finds_its_bundled_weights_when_copied_elsewhere() {
     let (err, by_env, _) = run("env", None, Some(&baseline));
     assert!(err.contains("Baseline"), "{err}");
     assert_ne!(by_env, bundled);
+    // Another export says what its model.json records of its training scenes.
+    let leader = root().join("models/tiny-leader-event-mixed");
+    let (err, _, _) = run("leader", Some(&leader), None);
+    let want = "trained on 4000 synthetic leader-event-family scenes (generator seed 11), no real";
+    assert!(err.contains(want), "{err}");
 }
 
 #[test]

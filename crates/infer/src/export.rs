@@ -20,6 +20,7 @@ use serde::Deserialize;
 
 use crate::architecture::{Architecture, TensorSpec};
 use crate::error::{Error, Result};
+use crate::trained_on::TrainedOn;
 use crate::weights::{WeightBytes, Weights};
 
 /// The export format versions this engine reads: 1, whose `architecture` has no `a2a_reads`
@@ -35,6 +36,8 @@ pub const FORMAT: &str = "cooptraj-model";
 struct ModelJson {
     architecture: Architecture,
     weights: WeightsJson,
+    #[serde(skip)]
+    trained_on: Option<TrainedOn>,
 }
 
 #[derive(Deserialize)]
@@ -49,6 +52,8 @@ struct WeightsJson {
 pub struct Export {
     /// The network's architecture, from `model.json`.
     pub architecture: Architecture,
+    /// What it was trained on, where `model.json` records it ([`TrainedOn`]).
+    pub trained_on: Option<TrainedOn>,
     weights_path: PathBuf,
     map: Arc<WeightBytes>,
     /// The tensors in state-dict order, each with the byte range of its data in `map`.
@@ -114,6 +119,7 @@ impl Export {
         let tensors = check_tensors(&weights_path, &bytes, &json.architecture)?;
         Ok(Export {
             architecture: json.architecture,
+            trained_on: json.trained_on,
             weights_path,
             map: Arc::new(bytes),
             tensors,
@@ -198,8 +204,10 @@ fn parse_model_json(json_path: &Path, text: &str) -> Result<ModelJson> {
             arch.insert("a2a_reads".into(), "module_entry".into());
         }
     }
-    let json: ModelJson =
+    let trained_on = TrainedOn::from_model_json(&value);
+    let mut json: ModelJson =
         serde_json::from_value(value).map_err(|e| format_error(json_path, e.to_string()))?;
+    json.trained_on = trained_on;
     json.architecture.check()?;
     if json.weights.file != "model.safetensors" {
         return Err(format_error(

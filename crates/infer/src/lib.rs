@@ -62,6 +62,7 @@ pub mod prediction;
 pub mod profile;
 pub mod stacked_lane_conv;
 pub mod tcn;
+pub mod trained_on;
 pub mod weights;
 pub mod write_export;
 
