@@ -20,6 +20,7 @@ from ..data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torc
 __all__ = [
     "DataError",
     "PAPER_DRAWS",
+    "TABLE_DRAWS",
     "parse_draws",
     "SceneFolder",
     "epoch_batches",
@@ -31,6 +32,15 @@ __all__ = [
 
 #: ``--train-draws`` default: the paper's random draws per sample (SPEC 5).
 PAPER_DRAWS = "paper"
+#: SPEC 7's Table I configurations: (theta_gt, theta_type, theta_aoi).
+TABLE_DRAWS: Dict[str, Tuple[float, float, bool]] = {
+    "I": (0.0, 0.0, False),
+    "II": (1.0, 0.0, False),
+    "III": (1.0, 1.0, False),
+    "IV": (0.0, 0.0, True),
+    "V": (1.0, 0.0, True),
+    "VI": (1.0, 1.0, True),
+}
 
 # Stream tags for the seeded generators (the epoch order uses (seed, epoch) as BatchLoader does).
 _SPLIT_STREAM = 0x5B17
@@ -118,8 +128,6 @@ class SceneFolder:
 def parse_draws(draws: str) -> Tuple[float, float, bool]:
     """``(theta_gt, theta_type, theta_aoi)`` of a ``--train-draws`` value other than
     :data:`PAPER_DRAWS`: a Table I configuration's name or ``G:T``."""
-    from ..evaluate.configs import config_by_name
-
     if ":" in draws:
         try:
             gt, ty = (float(v) for v in draws.split(":"))
@@ -128,11 +136,12 @@ def parse_draws(draws: str) -> Tuple[float, float, bool]:
         if not (0.0 <= gt <= 1.0 and 0.0 <= ty <= 1.0):
             raise DataError(f"--train-draws {draws}: G and T must lie in [0, 1]")
         return gt, ty, False
-    try:
-        c = config_by_name(draws)
-    except ValueError as e:
-        raise DataError(f"--train-draws: {e}") from None
-    return c.theta_gt, c.theta_type, c.theta_aoi
+    if draws not in TABLE_DRAWS:
+        raise DataError(
+            f"--train-draws: unknown configuration {draws!r}; choose {PAPER_DRAWS!r}, one of "
+            f"{list(TABLE_DRAWS)} or G:T"
+        )
+    return TABLE_DRAWS[draws]
 
 
 def split_scenes(n: int, fraction: float, seed: int) -> tuple[List[int], List[int]]:

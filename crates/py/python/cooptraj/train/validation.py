@@ -18,17 +18,17 @@ import torch
 from ..data import ArgoverseDataset
 from ..nn.metrics import aoi_errors
 from ..nn.model import CoopTrajNet
-from .data import SceneFolder, eval_batches, to_device
+from .data import TABLE_DRAWS, SceneFolder, eval_batches, to_device
 from .ddp import Dist, sum_over_ranks
 
 __all__ = ["VAL_CONFIGS", "Validator", "validation_columns"]
 
+#: The validation seed of each Table I configuration validated.
+_VAL_SEEDS = {"I": 1001, "III": 1003, "IV": 1004, "VI": 1006}
 #: The paper's table configurations validated: (theta_gt, theta_type, theta_aoi, seed).
 VAL_CONFIGS: Dict[str, Dict[str, object]] = {
-    "I": dict(theta_gt=0.0, theta_type=0.0, theta_aoi=False, seed=1001),
-    "III": dict(theta_gt=1.0, theta_type=1.0, theta_aoi=False, seed=1003),
-    "IV": dict(theta_gt=0.0, theta_type=0.0, theta_aoi=True, seed=1004),
-    "VI": dict(theta_gt=1.0, theta_type=1.0, theta_aoi=True, seed=1006),
+    name: dict(zip(("theta_gt", "theta_type", "theta_aoi"), TABLE_DRAWS[name]), seed=seed)
+    for name, seed in _VAL_SEEDS.items()
 }
 #: The gaps logged: (name, configuration, minus configuration), of minFDE at K=6 and K=1.
 GAPS = tuple(
