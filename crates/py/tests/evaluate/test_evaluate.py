@@ -293,3 +293,32 @@ def test_the_shipped_leader_event_model_reproduces_the_pathway_finding(
     for k, gain in (("6", 0.10), ("1", 0.20)):
         i, iii = float(rows["I"][f"minFDE@{k}"]), float(rows["III"][f"minFDE@{k}"])
         assert iii < (1.0 - gain) * i, (k, i, iii)
+
+
+def test_table_configurations_are_spec_7s_and_shared_with_training() -> None:
+    """SPEC 7 lists I (0,0,no) ... VI (1,1,yes) at beta 1; evaluation's rows and training's
+    ``--train-draws I..VI`` read the one table in cooptraj.data.table_draws."""
+    from cooptraj.data.table_draws import TABLE_DRAWS
+    from cooptraj.evaluate.configs import TABLE_CONFIGS, config_by_name
+    from cooptraj.train.data import TABLE_DRAWS as TRAIN_DRAWS
+    from cooptraj.train.data import parse_draws
+
+    spec_7 = {
+        "I": (0.0, 0.0, False),
+        "II": (1.0, 0.0, False),
+        "III": (1.0, 1.0, False),
+        "IV": (0.0, 0.0, True),
+        "V": (1.0, 0.0, True),
+        "VI": (1.0, 1.0, True),
+    }
+    assert TABLE_DRAWS == spec_7 and TRAIN_DRAWS is TABLE_DRAWS
+    assert [c.name for c in TABLE_CONFIGS] == CONFIGS
+    for name, (theta_gt, theta_type, theta_aoi) in spec_7.items():
+        config = config_by_name(name)
+        assert (config.theta_gt, config.theta_type, config.theta_aoi) == (
+            theta_gt,
+            theta_type,
+            theta_aoi,
+        )
+        assert config.beta == 1.0 and not config.baseline
+        assert parse_draws(name) == (theta_gt, theta_type, theta_aoi)

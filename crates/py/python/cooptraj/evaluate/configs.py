@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import List, Optional, Tuple
 
 from ..data import ArgoverseDataset, SyntheticDataset
+from ..data.table_draws import TABLE_DRAWS
 
 __all__ = [
     "BETA_SWEEP",
@@ -57,14 +58,10 @@ class EvalConfig:
         return (self.theta_gt, self.theta_type, self.theta_aoi, self.beta)
 
 
-#: SPEC 7 / paper Table I, beta 1.
-TABLE_CONFIGS: Tuple[EvalConfig, ...] = (
-    EvalConfig("I", 0.0, 0.0, False),
-    EvalConfig("II", 1.0, 0.0, False),
-    EvalConfig("III", 1.0, 1.0, False),
-    EvalConfig("IV", 0.0, 0.0, True),
-    EvalConfig("V", 1.0, 0.0, True),
-    EvalConfig("VI", 1.0, 1.0, True),
+#: SPEC 7 / paper Table I, beta 1, in the order of TABLE_DRAWS (I ... VI).
+TABLE_CONFIGS: Tuple[EvalConfig, ...] = tuple(
+    EvalConfig(name, theta_gt, theta_type, theta_aoi)
+    for name, (theta_gt, theta_type, theta_aoi) in TABLE_DRAWS.items()
 )
 BASELINE_CONFIG = EvalConfig("Baseline", 0.0, 0.0, False, baseline=True)
 

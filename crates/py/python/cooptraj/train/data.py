@@ -16,6 +16,7 @@ from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torch, to_torch
+from ..data.table_draws import TABLE_DRAWS
 
 __all__ = [
     "DataError",
@@ -32,15 +33,6 @@ __all__ = [
 
 #: ``--train-draws`` default: the paper's random draws per sample (SPEC 5).
 PAPER_DRAWS = "paper"
-#: SPEC 7's Table I configurations: (theta_gt, theta_type, theta_aoi).
-TABLE_DRAWS: Dict[str, Tuple[float, float, bool]] = {
-    "I": (0.0, 0.0, False),
-    "II": (1.0, 0.0, False),
-    "III": (1.0, 1.0, False),
-    "IV": (0.0, 0.0, True),
-    "V": (1.0, 0.0, True),
-    "VI": (1.0, 1.0, True),
-}
 
 # Stream tags for the seeded generators (the epoch order uses (seed, epoch) as BatchLoader does).
 _SPLIT_STREAM = 0x5B17
