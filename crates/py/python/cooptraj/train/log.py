@@ -80,6 +80,7 @@ class RunLog:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import EngFormatter
 
         seen, loss = np.asarray(self.seen), np.asarray(self.loss)
         fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
@@ -118,6 +119,8 @@ class RunLog:
         for ax in axes[1:]:
             if val:
                 ax.legend()
+        for ax in axes:  # 400000 as 400k: full numbers run into each other on long runs
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))
         fig.tight_layout()
         tmp = self.png_path.with_name(f".{self.png_path.name}.tmp-{os.getpid()}")
         fig.savefig(tmp, format="png", dpi=100)
