@@ -14,6 +14,11 @@ For each group: the number of scenes, minFDE@6 (and @1) at I, III, IV and VI, an
 gaps with a 95 % interval (mean +- 1.96 standard errors). A negative gap: the cooperative
 information helped. Nothing here changes the table; it says where the table's averages come from.
 
+Then the paper's orderings over all scenes, each a paired gap at K = 6 and K = 1 with its
+interval and a verdict: ``holds`` (the interval lies below zero), ``reversed`` (above zero) or
+``within noise``. IV < I, III < I, VI < IV and, where ``per_scene.csv`` has a Baseline, I <
+Baseline (the paper's full model at I beats its Baseline: 1.093 against 1.137 m).
+
     python tools/coop_signal.py EVAL_OUT/per_scene.csv --scenes DATA/forecasting [--surprise 2]
 """
 
@@ -84,13 +89,55 @@ def leader_surprise(aoi: np.ndarray, others: Sequence[np.ndarray]) -> Optional[f
     return float(np.hypot(*(track[-1] - predicted)))
 
 
+def interval(a: np.ndarray, b: np.ndarray) -> Tuple[float, float]:
+    """Paired mean of ``a - b`` and the half width of its 95 % interval, metres (half width 0
+    for fewer than two scenes)."""
+    d = a - b
+    half = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else 0.0
+    return float(d.mean()), float(half)
+
+
 def gap(a: np.ndarray, b: np.ndarray) -> str:
     """Paired mean of ``a - b`` with its 95 % interval, centimetres."""
-    d = (a - b) * 100.0
-    if len(d) < 2:
-        return f"{d.mean():+.1f} cm" if len(d) else "-"
-    half = 1.96 * d.std(ddof=1) / math.sqrt(len(d))
-    return f"{d.mean():+.1f} ± {half:.1f} cm"
+    if not len(a):
+        return "-"
+    mean, half = interval(a, b)
+    return f"{100 * mean:+.1f} ± {100 * half:.1f} cm" if len(a) > 1 else f"{100 * mean:+.1f} cm"
+
+
+#: The paper's orderings (Table I): (name, a, b), each claiming a - b < 0.
+ORDERINGS = (
+    ("IV < I", "IV", "I"),
+    ("III < I", "III", "I"),
+    ("VI < IV", "VI", "IV"),
+    ("I < Baseline", "I", "Baseline"),
+)
+
+
+def verdict(mean: float, half: float) -> str:
+    """``holds`` if the 95 % interval ``mean +- half`` of a - b lies below zero, ``reversed``
+    if it lies above zero, else ``within noise``."""
+    if mean + half < 0.0:
+        return "holds"
+    return "reversed" if mean - half > 0.0 else "within noise"
+
+
+def orderings(table: Sequence[Dict[str, str]]) -> List[str]:
+    """The Markdown rows of the orderings table over ``table``'s scenes."""
+    lines = ["| ordering | K | gap | 95 % interval | verdict |", "|---|:-:|--:|---|---|"]
+    for name, a, b in ORDERINGS:
+        if f"{b} minFDE@6" not in table[0]:
+            continue  # no Baseline column
+        for k in (6, 1):
+            col_a = np.array([float(r[f"{a} minFDE@{k}"]) for r in table])
+            col_b = np.array([float(r[f"{b} minFDE@{k}"]) for r in table])
+            mean, half = interval(col_a, col_b)
+            lo, hi = 100 * (mean - half), 100 * (mean + half)
+            lines.append(
+                f"| {name} | {k} | {100 * mean:+.1f} cm | [{lo:+.1f}, {hi:+.1f}] cm | "
+                f"{verdict(mean, half)} |"
+            )
+    return lines
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -132,6 +179,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 f"{col['IV'].mean():.3f} | {col['VI'].mean():.3f} | {gap(col['III'], col['I'])} | "
                 f"{gap(col['VI'], col['IV'])} |"
             )
+    if table:
+        print()
+        print("\n".join(orderings(table)))
     return 0
 
 

@@ -55,3 +55,37 @@ def test_surprise_outside_its_range_is_refused(tmp_path: Path) -> None:
                 [str(tmp_path / "p.csv"), "--scenes", str(tmp_path), "--surprise", bad]
             )
         assert e.value.code == 2
+
+
+def test_verdicts_follow_the_interval() -> None:
+    assert coop_signal.verdict(-0.05, 0.02) == "holds"
+    assert coop_signal.verdict(0.05, 0.02) == "reversed"
+    assert coop_signal.verdict(-0.01, 0.02) == "within noise"
+    assert coop_signal.verdict(0.01, 0.02) == "within noise"
+
+
+def test_orderings_are_paired_gaps_with_their_intervals() -> None:
+    """Two scenes, hand computed: IV - I = (-0.2, -0.4) m: mean -0.3 m, standard deviation
+    0.1414 m, half width 1.96 * 0.1414 / sqrt(2) = 0.196 m: [-49.6, -10.4] cm, holds. Every
+    other gap is zero at both scenes (half width 0): within noise."""
+    row = {f"{c} minFDE@{k}": "1.0" for c in ("Baseline", "I", "III", "VI") for k in (6, 1)}
+    rows = [dict(row), dict(row)]
+    for r, iv in zip(rows, ("0.8", "0.6")):
+        r["IV minFDE@6"] = r["IV minFDE@1"] = iv
+        r["VI minFDE@6"] = r["VI minFDE@1"] = iv
+    lines = coop_signal.orderings(rows)
+    assert lines[2] == "| IV < I | 6 | -30.0 cm | [-49.6, -10.4] cm | holds |"
+    assert lines[3] == "| IV < I | 1 | -30.0 cm | [-49.6, -10.4] cm | holds |"
+    assert [line.split(" | ")[-1] for line in lines[4:]] == ["within noise |"] * 6
+    assert [line.split(" | ")[0] for line in lines[2:]] == [
+        "| IV < I",
+        "| IV < I",
+        "| III < I",
+        "| III < I",
+        "| VI < IV",
+        "| VI < IV",
+        "| I < Baseline",
+        "| I < Baseline",
+    ]
+    no_baseline = [{k: v for k, v in r.items() if not k.startswith("Baseline")} for r in rows]
+    assert len(coop_signal.orderings(no_baseline)) == 2 + 6
