@@ -322,3 +322,35 @@ def test_table_configurations_are_spec_7s_and_shared_with_training() -> None:
         )
         assert config.beta == 1.0 and not config.baseline
         assert parse_draws(name) == (theta_gt, theta_type, theta_aoi)
+
+
+@pytest.mark.parametrize("run", ["full", "baseline"])
+def test_run_6s_committed_checkpoints_are_complete(run: str) -> None:
+    """docs/results.md run 6: both committed checkpoints finished the 12,500 steps of 32
+    (400,000 samples) that the run states, and their logs end there."""
+    folder = REPO / "docs" / "results" / "small-400k" / run
+    ckpt = torch.load(folder / "checkpoint.pt", map_location="cpu", weights_only=False)
+    assert (ckpt["step"], ckpt["samples_seen"]) == (12_500, 400_000)
+    assert ckpt["train_config"]["steps"] == 12_500 and ckpt["train_config"]["batch_size"] == 32
+    last = _read_csv(folder / "log.csv")[-1]
+    assert (last["step"], last["samples_seen"]) == ("12500", "400000")
+
+
+def test_run_6s_table_comes_from_its_committed_checkpoints(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Re-evaluating run 6's committed checkpoints with its documented command, on the first
+    40 of its 1,000 scenes, gives the committed per-scene errors of every configuration."""
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    folder, out = REPO / "docs" / "results" / "small-400k", tmp_path / "out"
+    args = [str(folder / "full" / "checkpoint.pt"), "--baseline"]
+    args += [str(folder / "baseline" / "checkpoint.pt"), "--synthetic", "1000"]
+    args += ["--generator-seed", "1001", "--max-scenes", "40", "--threads", "1"]
+    assert main([*args, "--out", str(out), "--no-sweeps", "--plot-scenes", "0"]) == 0
+    got = _read_csv(out / "per_scene.csv")
+    want = {r["scene"]: r for r in _read_csv(folder / "per_scene.csv")}
+    assert len(got) == 40 and len(want) == 1000
+    for row in got:
+        for column, value in row.items():
+            if column != "scene":
+                assert float(value) == pytest.approx(float(want[row["scene"]][column]), abs=1e-5)
