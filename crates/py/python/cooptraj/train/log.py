@@ -92,7 +92,7 @@ class RunLog:
                 c = np.concatenate([[0.0], np.cumsum(loss)])
                 n = np.minimum(np.arange(1, len(loss) + 1), window)
                 smooth = (c[1:] - c[np.arange(1, len(loss) + 1) - n]) / n
-                ax.plot(seen, smooth, color="C0", label=f"loss (mean of {window})")
+                ax.plot(seen, smooth, color="C0", label=f"loss (trailing mean of {window} steps)")
         else:  # long runs: the mean and the range of equal bins of steps (a fast plot)
             bins = np.array_split(np.arange(len(loss)), _MAX_POINTS // 2)
             x = np.array([seen[i].mean() for i in bins])
@@ -100,7 +100,8 @@ class RunLog:
             hi = np.array([loss[i].max() for i in bins])
             ax.fill_between(x, lo, hi, color="C0", alpha=0.2, lw=0, label="loss range")
             size = len(bins[0])
-            ax.plot(x, [loss[i].mean() for i in bins], color="C0", label=f"loss (mean of {size})")
+            label = f"loss (mean of {size}-step bins)"
+            ax.plot(x, [loss[i].mean() for i in bins], color="C0", label=label)
         ax.set(xlabel="samples seen", ylabel="training loss (pos + cls)", title="training loss")
         ax.legend()
         val = self.val_rows
