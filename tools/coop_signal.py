@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+from cooptraj.paired_interval import paired_interval
 
 OBSERVED = 20  # steps of history; t = 19 is the present
 STEPS = 50
@@ -89,19 +90,11 @@ def leader_surprise(aoi: np.ndarray, others: Sequence[np.ndarray]) -> Optional[f
     return float(np.hypot(*(track[-1] - predicted)))
 
 
-def interval(a: np.ndarray, b: np.ndarray) -> Tuple[float, float]:
-    """Paired mean of ``a - b`` and the half width of its 95 % interval, metres (half width 0
-    for fewer than two scenes)."""
-    d = a - b
-    half = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else 0.0
-    return float(d.mean()), float(half)
-
-
 def gap(a: np.ndarray, b: np.ndarray) -> str:
     """Paired mean of ``a - b`` with its 95 % interval, centimetres."""
     if not len(a):
         return "-"
-    mean, half = interval(a, b)
+    mean, half = paired_interval(a, b)
     return f"{100 * mean:+.1f} ± {100 * half:.1f} cm" if len(a) > 1 else f"{100 * mean:+.1f} cm"
 
 
@@ -131,7 +124,7 @@ def orderings(table: Sequence[Dict[str, str]]) -> List[str]:
         for k in (6, 1):
             col_a = np.array([float(r[f"{a} minFDE@{k}"]) for r in table])
             col_b = np.array([float(r[f"{b} minFDE@{k}"]) for r in table])
-            mean, half = interval(col_a, col_b)
+            mean, half = paired_interval(col_a, col_b)
             lo, hi = 100 * (mean - half), 100 * (mean + half)
             lines.append(
                 f"| {name} | {k} | {100 * mean:+.1f} cm | [{lo:+.1f}, {hi:+.1f}] cm | "

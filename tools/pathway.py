@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import sys
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from cooptraj.atomic_io import write_text_atomic
+from cooptraj.paired_interval import paired_interval
 
 CONFIGS = ("I", "II", "III")
 #: The relative gain of III over I the issue asks for, at K = 6 and K = 1.
@@ -53,16 +53,9 @@ def read(path: Path) -> Dict[str, np.ndarray]:
     return out
 
 
-def paired(a: np.ndarray, b: np.ndarray) -> Tuple[float, float]:
-    """Mean of ``a - b`` and the half-width of its 95 % interval, metres."""
-    d = a - b
-    half = 1.96 * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else float("nan")
-    return float(d.mean()), half
-
-
 def gap_cell(a: np.ndarray, b: np.ndarray, reference: np.ndarray) -> str:
     """``a - b`` in cm with its interval, and relative to ``reference``'s mean."""
-    mean, half = paired(a, b)
+    mean, half = paired_interval(a, b)
     return f"{100 * mean:+.1f} ± {100 * half:.1f} cm ({100 * mean / reference.mean():+.1f} %)"
 
 
@@ -83,7 +76,7 @@ def capacity_report(
         own_i = mine[f"I minFDE@{k}"]
         cell = gap_cell(iii, ref, ref)
         lines.append(f"| {k} | {ref.mean():.3f} | {iii.mean():.3f} | {own_i.mean():.3f} | {cell} |")
-        gain, half = paired(iii, ref)
+        gain, half = paired_interval(iii, ref)
         holds &= -gain >= TARGET * ref.mean() and gain + half < 0
     verdict = "holds" if holds else "does NOT hold"
     lines += [
@@ -109,8 +102,8 @@ def report(cols: Dict[str, np.ndarray]) -> Tuple[List[str], bool]:
             + " | ".join(cells)
             + " |"
         )
-        gain, half = paired(iii, i)
-        below_ii, _ = paired(iii, ii)
+        gain, half = paired_interval(iii, i)
+        below_ii, _ = paired_interval(iii, ii)
         holds &= -gain >= TARGET * i.mean() and gain + half < 0 and below_ii < 0
     verdict = "holds" if holds else "does NOT hold"
     lines += [

@@ -34,6 +34,7 @@ import torch
 from cooptraj import _native
 from cooptraj.atomic_io import write_text_atomic
 from cooptraj.nn import CoopTrajNet
+from cooptraj.paired_interval import paired_interval
 from cooptraj.train.loss import trajectory_loss
 from torch import Tensor
 
@@ -134,11 +135,10 @@ def gain_table(per_scene: str, events: Dict[str, list]) -> List[str]:
         idx = [i for i in np.nonzero(mask)[0] if i in rows]
         cells = []
         for k in (6, 1):
-            d = np.array(
-                [float(rows[i][f"III minFDE@{k}"]) - float(rows[i][f"I minFDE@{k}"]) for i in idx]
-            )
-            half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
-            cells.append(f"{100 * d.mean():+.1f} ± {100 * half:.1f}" if len(d) else "–")
+            none = np.array([float(rows[i][f"I minFDE@{k}"]) for i in idx])
+            trajectories = np.array([float(rows[i][f"III minFDE@{k}"]) for i in idx])
+            mean, half = paired_interval(trajectories, none)
+            cells.append(f"{100 * mean:+.1f} ± {100 * half:.1f}" if idx else "–")
         lines.append(f"| {label} | {len(idx)} | {cells[0]} | {cells[1]} |")
     return lines
 
@@ -146,13 +146,22 @@ def gain_table(per_scene: str, events: Dict[str, list]) -> List[str]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("model", help="an export folder or a checkpoint")
-    ap.add_argument("--synthetic", type=int, default=200, metavar="N")
+    ap.add_argument("--synthetic", type=int, default=200, metavar="N", help="8..100000")
     ap.add_argument("--generator-seed", type=int, default=1001, metavar="S")
     ap.add_argument("--per-scene", metavar="CSV", help="evaluate's per_scene.csv of these scenes")
-    ap.add_argument("--grad-batches", type=int, default=4, metavar="N")
-    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--grad-batches", type=int, default=4, metavar="N", help="batches of 8, 1..N/8")
+    ap.add_argument("--threads", type=int, default=1, help="1..1024")
     ap.add_argument("--out", metavar="FILE", help="also write the report there (Markdown)")
     args = ap.parse_args(argv)
+    if not 8 <= args.synthetic <= 100_000:
+        ap.error(f"--synthetic {args.synthetic}: must be in 8..100000 scenes")
+    if not 1 <= args.grad_batches <= args.synthetic // 8:
+        ap.error(
+            f"--grad-batches {args.grad_batches}: must be in 1..{args.synthetic // 8} (batches "
+            f"of 8 of the {args.synthetic} scenes)"
+        )
+    if not 1 <= args.threads <= 1024:
+        ap.error(f"--threads {args.threads}: must be in 1..1024")
     torch.set_num_threads(args.threads)
     model = cooptraj.load_model(args.model).eval()
     torch.manual_seed(0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 from pathlib import Path
 
 import numpy as np
@@ -89,3 +90,9 @@ def test_orderings_are_paired_gaps_with_their_intervals() -> None:
     ]
     no_baseline = [{k: v for k, v in r.items() if not k.startswith("Baseline")} for r in rows]
     assert len(coop_signal.orderings(no_baseline)) == 2 + 6
+
+
+def test_one_scene_gives_no_verdict() -> None:
+    """One scene has no interval (NaN half width): neither holds nor reversed."""
+    assert coop_signal.verdict(-0.5, math.nan) == "within noise"
+    assert coop_signal.verdict(0.5, math.nan) == "within noise"

@@ -1,4 +1,5 @@
-"""``tools/pathway.py``: paired gaps, intervals and the verdict on hand-made per-scene tables;
+"""``tools/pathway.py``: the verdict on hand-made per-scene tables (its paired intervals:
+test_paired_interval.py);
 ``tools/pathway_ablation.py``: what its cut removes, and only that."""
 
 from __future__ import annotations
@@ -26,16 +27,6 @@ def _write(path: Path, rows: List[List[float]]) -> Path:
         lines.append(",".join([f"{n:05d}"] + [f"{v:.6f}" for v in (i, i, ii, ii, iii, iii)]))
     path.write_text("\n".join(lines) + "\n")
     return path
-
-
-def test_paired_gap_and_interval_by_hand() -> None:
-    import numpy as np
-
-    a, b = np.array([1.0, 2.0, 4.0]), np.array([2.0, 2.0, 2.0])
-    mean, half = pathway.paired(a, b)
-    # d = (-1, 0, 2): mean 1/3, sample std sqrt(((4/3)^2 + (1/3)^2 + (5/3)^2) / 2) = sqrt(7/3)
-    assert math.isclose(mean, 1 / 3)
-    assert math.isclose(half, 1.96 * math.sqrt(7 / 3) / math.sqrt(3))
 
 
 def test_the_verdict_holds_only_when_every_condition_does(tmp_path: Path) -> None:
@@ -183,3 +174,25 @@ def test_capacity_compares_this_models_iii_with_the_others_i(tmp_path: Path) -> 
     short = _write(tmp_path / "short.csv", [[2.0, 9.0, 9.0] for _ in range(9)])
     with pytest.raises(SystemExit, match="different scenes"):
         pathway.main([str(mine), "--capacity", str(short)])
+
+
+def test_the_probe_refuses_arguments_outside_their_ranges(tmp_path: Path) -> None:
+    """``tools/pathway_probe.py``: --synthetic 8..100000, --grad-batches 1..N/8 (its gradient
+    batches of 8 must exist), --threads 1..1024; refused before any model is read."""
+    probe_spec = importlib.util.spec_from_file_location(
+        "pathway_probe", TOOL.parent / "pathway_probe.py"
+    )
+    assert probe_spec is not None and probe_spec.loader is not None
+    probe = importlib.util.module_from_spec(probe_spec)
+    probe_spec.loader.exec_module(probe)
+    missing = str(tmp_path / "no-model")
+    for bad in (
+        ["--synthetic", "7"],
+        ["--synthetic", "100001"],
+        ["--synthetic", "30", "--grad-batches", "4"],
+        ["--grad-batches", "0"],
+        ["--threads", "0"],
+    ):
+        with pytest.raises(SystemExit) as e:
+            probe.main([missing, *bad])
+        assert e.value.code == 2, bad
