@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # README command 2: the whole test suite (formatting, lints, every Rust and Python test). CI runs
 # this on a clean clone. Needs the Rust toolchain (rust-toolchain.toml) and Python >= 3.11 with
-# venv (tested on 3.11); the Python dependencies go into .venv (crates/py/requirements-dev.txt).
+# venv (tested on 3.11). The Python tests run twice, on the two ends of every dependency range
+# (crates/py/pyproject.toml): .venv with the newest tested releases (requirements-dev.txt) and
+# .venv-floor with the lowest supported ones and PyG (requirements-floor.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
@@ -22,11 +24,28 @@ cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
 
-echo "== Python: .venv, pip install ./crates/py, ruff, pytest =="
+# One wheel of the package (abi3, Python >= 3.11), installed into both legs.
+echo "== Python: the wheel (pip wheel ./crates/py) =="
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
-.venv/bin/python -m pip install -q -r crates/py/requirements-dev.txt
-.venv/bin/python -m pip install -q ./crates/py
-.venv/bin/ruff format --check crates/py tools benches
-.venv/bin/ruff check crates/py tools benches
+WHEELS=target/wheels
+rm -f "$WHEELS"/cooptraj-*.whl
+.venv/bin/python -m pip wheel -q --no-deps --wheel-dir "$WHEELS" ./crates/py
+WHEEL=$(ls "$WHEELS"/cooptraj-*.whl)
 cargo build --locked -q --bin cooptraj
-COOPTRAJ_CLI=target/debug/cooptraj .venv/bin/python -m pytest -q crates/py/tests
+export COOPTRAJ_CLI=target/debug/cooptraj COOPTRAJ_WHEEL_DIR="$WHEELS"
+
+# The main leg: the newest tested release of every dependency (requirements-dev.txt).
+echo "== Python main leg: .venv (requirements-dev.txt), ruff, pytest =="
+.venv/bin/python -m pip install -q -r crates/py/requirements-dev.txt
+.venv/bin/python -m pip install -q --force-reinstall --no-deps "$WHEEL"
+.venv/bin/ruff format --check crates/py tools benches scripts
+.venv/bin/ruff check crates/py tools benches scripts
+.venv/bin/python -m pytest -q crates/py/tests
+
+# The floor leg: every range's lower bound, with PyG (requirements-floor.txt). PyG's own tests
+# (GATv2 parity live, the HeteroData view) must run here, not skip.
+echo "== Python floor leg: .venv-floor (requirements-floor.txt), pytest =="
+[ -x .venv-floor/bin/python ] || "$PY" -m venv .venv-floor
+.venv-floor/bin/python -m pip install -q -r crates/py/requirements-floor.txt
+.venv-floor/bin/python -m pip install -q --force-reinstall --no-deps "$WHEEL"
+COOPTRAJ_REQUIRE_PYG=1 .venv-floor/bin/python -m pytest -q crates/py/tests

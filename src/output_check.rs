@@ -147,13 +147,19 @@ fn as_paths(files: &[PathBuf]) -> Vec<&Path> {
 }
 
 /// `cooptraj graph INPUT --maps MAPS --out OUT` of the scene files `scenes`: OUT is FILE.npz
-/// for a scene file, a folder of `<scene>.npz` for a folder (`folder`).
+/// (refused otherwise) for a scene file, a folder of `<scene>.npz` for a folder (`folder`).
 pub fn check_graph(
     scenes: &[PathBuf],
     folder: bool,
     maps: &Path,
     out: &Path,
 ) -> Result<(), CliError> {
+    if !folder && out.extension().is_none_or(|e| e != "npz") {
+        return Err(CliError::Usage(format!(
+            "--out {}: one scene's graph is written as .npz; give FILE.npz",
+            out.display()
+        )));
+    }
     let mut inputs = as_paths(scenes);
     let maps = map_files(maps);
     inputs.extend(as_paths(&maps));

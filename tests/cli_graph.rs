@@ -257,6 +257,26 @@ fn errors_name_the_culprit_and_exit_1() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
     assert!(!out.exists(), "nothing written on error");
+    // A file output that is no .npz is refused before any work: before the maps are read and
+    // before the sampling settings are checked, so neither error shows.
+    let r = cooptraj(&[
+        "graph",
+        s,
+        "--maps",
+        "/nonexistent/maps",
+        "--beta",
+        "9",
+        "--out",
+        txt.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("--out {}: one scene's graph is written as .npz", txt.display())),
+        "{err}"
+    );
+    assert!(!err.contains("/nonexistent/maps") && !err.contains("beta"), "{err}");
+    assert!(!txt.exists());
     // An empty folder is an error that names it.
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).unwrap();

@@ -123,4 +123,22 @@ mod tests {
         test_scene.actors.gt_valid[29] = false;
         assert!(aoi_errors(&p, &test_scene, 1).is_none());
     }
+
+    /// The same exact tie as `cooptraj`'s `test_exact_ties_break_by_the_lower_mode_index`
+    /// (crates/py/tests/nn/test_metrics.py): probabilities tied keep the lower mode index
+    /// first, final errors tied the earlier kept mode. Hand-computed.
+    #[test]
+    fn exact_ties_break_like_python() {
+        let p = prediction(
+            &[2.0, 1.0, 3.0, 1.0, 4.0, 5.0],
+            &[0.1, 0.2, 0.2, 0.2, 0.2, 0.1],
+        );
+        let g = graph();
+        for (k, mode, p_kept) in [(1, 1, 1.0), (2, 1, 0.5), (3, 1, 1.0 / 3.0), (6, 1, 0.2)] {
+            let e = aoi_errors(&p, &g, k).unwrap();
+            assert_eq!((e.mode, e.fde, e.ade), (mode, 1.0, 1.0), "K = {k}");
+            let want = 1.0 + (1.0 - p_kept) * (1.0 - p_kept);
+            assert!((e.brier_fde - want).abs() < 1e-6, "K = {k}: {e:?}");
+        }
+    }
 }

@@ -5,7 +5,7 @@ One step: indices -> ``dataset.batch`` (Rust builds and collates) -> ``cooptraj.
 
 For each data set and preset, the fast implementation (the default: the native fused LaneConv
 product, GroupNorm of rows as ``layer_norm``; ``fast-torch`` is the same with the pure-PyTorch
-LaneConv that CUDA runs) and the plain PyG reference (gather / product /
+LaneConv that CUDA runs) and the plain reference (gather / product /
 ``index_add`` per relation, ``nn.GroupNorm``; ``set_impl(model, "plain")``) train side by side
 in the same process from the same initial weights, one step each in turn, so that both see the
 same load on the machine. The timed steps run as in training: the heap keeps what a step frees

@@ -27,6 +27,24 @@ MAPS = FIXTURES / "argoverse1" / "map_files"
 PY_SRC = Path(cooptraj.__file__).resolve().parents[1]
 
 
+def pyg_or_skip():  # type: ignore[no-untyped-def]
+    """``torch_geometric``, or a skip that says why it does not import (no release imports under
+    torch 2.16, the main leg's); a failure where the test command's floor leg requires it
+    (``COOPTRAJ_REQUIRE_PYG=1``), so PyG's tests never pass by skipping there."""
+    try:
+        import torch_geometric.nn
+    except Exception as e:  # noqa: BLE001 (PyG 2.8.1 raises AttributeError under torch 2.16)
+        if os.environ.get("COOPTRAJ_REQUIRE_PYG") == "1":
+            pytest.fail(f"COOPTRAJ_REQUIRE_PYG=1 but torch_geometric does not import: {e!r}")
+        import torch
+
+        pytest.skip(
+            f"torch_geometric does not import under torch {torch.__version__} "
+            f"({type(e).__name__}); scripts/test.sh's floor leg runs this test"
+        )
+    return torch_geometric
+
+
 @pytest.fixture(scope="session")
 def cli() -> Path:
     """The `cooptraj` binary: $COOPTRAJ_CLI, else built with cargo (debug)."""

@@ -1,16 +1,19 @@
 """No committed text file names a folder of the machine that wrote it: the records the project
 ships (``models/*/model.json``, ``docs/results*``, ``eval.json``) and every source and document
 hold paths relative to the repository, never an absolute home, work or temporary path. The
+records must not climb out of the repository with a relative path either. The
 truth is the repository's own file list (``git ls-files``, or a walk of the tree without the
 ignored build folders where git is absent)."""
 
 from __future__ import annotations
 
+import json
+import posixpath
 import re
 import shutil
 import subprocess
 from pathlib import Path
-from typing import List
+from typing import Any, Iterator, List, Tuple
 
 from conftest import REPO
 
@@ -63,3 +66,58 @@ def test_the_pattern_finds_what_it_should() -> None:
         assert MACHINE_PATH.search(bad), bad
     for fine in ['"out": "../runs/x"', "~/.cargo/bin", "$HOME/x", "crates/work/tmp/x", "a/tmp/b"]:
         assert not MACHINE_PATH.search(fine), fine
+
+
+#: Where the records the package writes are committed: training configurations (model.json)
+#: and evaluation records (eval.json, config.json) under these folders.
+RECORD_FOLDERS = ("models/", "docs/results/")
+
+
+def climbs_out(value: str) -> bool:
+    """Whether ``value``, read as a path relative to the repository root, leaves it."""
+    norm = posixpath.normpath(value.replace("\\", "/"))
+    return norm == ".." or norm.startswith("../")
+
+
+def strings(doc: Any) -> Iterator[Tuple[str, str]]:
+    """(key path, value) of every string in a parsed JSON document."""
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            for path, s in strings(v):
+                yield f"{k}.{path}" if path else k, s
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            for path, s in strings(v):
+                yield f"[{i}].{path}" if path else f"[{i}]", s
+    elif isinstance(doc, str):
+        yield "", doc
+
+
+def test_no_committed_record_names_a_path_that_climbs_out_of_the_repository() -> None:
+    records = [
+        p
+        for p in committed_files()
+        if p.suffix == ".json"
+        and p.is_file()
+        and p.relative_to(REPO).as_posix().startswith(RECORD_FOLDERS)
+    ]
+    assert len(records) >= 20, "the committed records were not found"
+    found = [
+        f"{p.relative_to(REPO)}: {key} = {value!r}"
+        for p in records
+        for key, value in strings(json.loads(p.read_text()))
+        if climbs_out(value)
+    ]
+    assert not found, (
+        "records name paths outside the repository (give the folder's name alone, "
+        "cooptraj.provenance):\n" + "\n".join(found)
+    )
+
+
+def test_climbing_out_is_recognised() -> None:
+    for bad in ["../runs/x", "../../tmp/a/b", "..", "a/../../b", "..\\runs"]:
+        assert climbs_out(bad), bad
+    for fine in ["runs/x", "a/../b", "tiny-leader-event", "./x", "..a/b", "x/.."]:
+        assert not climbs_out(fine), fine
+    found = dict(strings({"training": {"config": {"out": "../x", "lr": 1}}, "l": ["a"]}))
+    assert found == {"training.config.out": "../x", "l.[0]": "a"}

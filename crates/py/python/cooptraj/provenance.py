@@ -1,7 +1,9 @@
 """How the records this package writes for others to read (``model.json``'s training
-configuration, ``eval.json``) name files: relative to the folder the command ran in, never as an
-absolute path of the machine that wrote them, so that a committed record holds no home, work or
-temporary folder of its author's machine."""
+configuration, ``eval.json``) name files: a path inside the repository the command ran in (the
+nearest folder above it holding ``.git``; without one, the folder it ran in) relative to that
+repository; a folder outside it by its name alone (a file: its folder's name and its own). So
+a committed record holds neither an absolute path of its author's machine nor a relative one
+that climbs out of the repository into that machine's folders."""
 
 from __future__ import annotations
 
@@ -14,16 +16,36 @@ __all__ = ["PATH_KEYS", "portable_config", "portable_path"]
 PATH_KEYS = ("data", "maps", "val_data", "val_maps", "out", "config", "resume")
 
 
+def _repository_root() -> str:
+    """The nearest folder at or above the current one that holds ``.git``, else the current one."""
+    here = os.path.abspath(os.curdir)
+    folder = here
+    while True:
+        if os.path.exists(os.path.join(folder, ".git")):
+            return folder
+        parent = os.path.dirname(folder)
+        if parent == folder:
+            return here
+        folder = parent
+
+
 def portable_path(path: Union[str, "os.PathLike[str]"]) -> str:
-    """``path`` relative to the current folder (``os.path.relpath``) when it is absolute; a
-    relative path as given. On Windows, a path on another drive keeps only its folder names."""
-    text = os.fspath(path)
-    if not os.path.isabs(text):
-        return text
+    """``path`` (absolute, or relative to the current folder) relative to the repository root
+    when it lies inside it, with ``/`` separators; otherwise a folder by its name alone and a
+    file by its folder's name and its own (``"."`` for a root). Symbolic links are not
+    followed."""
+    root = _repository_root()
+    full = os.path.normpath(os.path.abspath(os.fspath(path)))
     try:
-        return os.path.relpath(text)
+        inside = os.path.commonpath([root, full]) == root
     except ValueError:  # another drive
-        return os.path.join(*os.path.normpath(text).split(os.sep)[1:])
+        inside = False
+    if inside:
+        return os.path.relpath(full, root).replace(os.sep, "/")
+    name = os.path.basename(full) or "."
+    if os.path.isfile(full):  # a file by its folder's name and its own: runs/x/checkpoint.pt
+        return f"{os.path.basename(os.path.dirname(full)) or '.'}/{name}"
+    return name
 
 
 def portable_config(config: Mapping[str, Any]) -> Dict[str, Any]:

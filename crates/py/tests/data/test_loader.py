@@ -12,7 +12,7 @@ from pathlib import Path
 import cooptraj
 import numpy as np
 import pytest
-from conftest import MAPS, SCENES
+from conftest import MAPS, SCENES, pyg_or_skip
 
 EDGE_SETS = {  # array -> (source type, target type)
     **{f"lane_{d}{k}": ("lane", "lane") for d in ("pre", "suc") for k in range(6)},
@@ -123,7 +123,7 @@ def test_batch_offsets_are_correct() -> None:
 
 
 def test_pyg_batching_increments_every_index() -> None:
-    pyg = pytest.importorskip("torch_geometric")
+    pyg = pyg_or_skip()
     import torch
 
     ds = train()

@@ -257,18 +257,31 @@ def test_missing_and_bad_json(exported: Tuple[CoopTrajNet, Path], tmp_path: Path
     load_export(out)
 
 
-def test_training_paths_are_recorded_relative(tmp_path: Path) -> None:
-    # model.json is committed with the bundled weights: a training configuration's absolute
-    # paths are recorded relative to the current folder, never as this machine's paths.
+def test_training_paths_are_recorded_inside_the_repository_or_by_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # model.json is committed with the bundled weights: a training configuration's paths inside
+    # the repository are recorded relative to its root, those outside it (absolute, or relative
+    # and climbing out) by their last name alone, never as this machine's folders.
+    repo = tmp_path / "repo"
+    (repo / ".git").mkdir(parents=True)
+    (repo / "sub").mkdir()
+    monkeypatch.chdir(repo / "sub")
     training = {
-        "config": {"data": str(tmp_path / "scenes"), "maps": "rel/maps", "lr": 0.001},
+        "config": {
+            "data": str(tmp_path / "elsewhere" / "scenes"),
+            "maps": "rel/maps",
+            "out": "../../tmp/runs/tiny",
+            "val_data": str(repo / "data" / "val"),
+            "lr": 0.001,
+        },
         "step": 3,
         "samples_seen": 96,
     }
     export_model(_random_model(), tmp_path / "out", training=training)
     config = json.loads((tmp_path / "out" / "model.json").read_text())["training"]["config"]
-    assert config["data"] == os.path.relpath(tmp_path / "scenes")
-    assert not os.path.isabs(config["data"]) and config["maps"] == "rel/maps"
+    assert config["data"] == "scenes" and config["out"] == "tiny"
+    assert config["maps"] == "sub/rel/maps" and config["val_data"] == "data/val"
     assert config["lr"] == 0.001
 
 

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from typing import Any, List, Mapping, Tuple
 
-from torch_geometric.data import HeteroData
-
+from ..dependencies import import_optional
 from .tensors import to_torch
+
+HeteroData = import_optional(
+    "torch_geometric.data", "pyg", "cooptraj.to_hetero_data (the torch_geometric view)"
+).HeteroData
 
 __all__ = ["CoopHeteroData", "NODE_TYPES", "EDGE_TYPES", "to_hetero_data"]
 

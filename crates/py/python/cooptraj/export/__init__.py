@@ -12,28 +12,17 @@ checkpoint (:mod:`.writer`: :func:`export_checkpoint`, :func:`export_model`); :f
 :func:`cooptraj.load_model` (:mod:`.stored_model`) takes either an export or a checkpoint.
 """
 
-import sys
-import warnings
-
-# The CLI's output stays its own: PyG's import-time notice on torch 2.15 is about PyG's
-# internals, nothing a user of this command can act on. ``python -m cooptraj.export`` imports
-# this package before it runs ``__main__.py``, with ``sys.argv[0]`` set to "-m" meanwhile.
-if sys.argv[:1] == ["-m"]:
-    warnings.filterwarnings(
-        "ignore", message=r"`torch\.jit\.script` is deprecated", category=FutureWarning
-    )
-
-from .architecture import architecture_dict  # noqa: E402
-from .cli import main  # noqa: E402
-from .files import (  # noqa: E402
+from .architecture import architecture_dict
+from .cli import main
+from .files import (
     EXPORT_FORMAT,
     EXPORT_FORMAT_VERSION,
     JSON_FILE,
     WEIGHTS_FILE,
     ExportError,
 )
-from .reader import load_export  # noqa: E402
-from .writer import ExportResult, export_checkpoint, export_model  # noqa: E402
+from .reader import load_export
+from .writer import ExportResult, export_checkpoint, export_model
 
 __all__ = [
     "EXPORT_FORMAT",

@@ -8,9 +8,9 @@ from typing import List, Optional, Sequence, Union
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
-from torch_geometric.nn import GATv2Conv
 
 from .fused_lane_layer import lane_conv_layer
+from .gatv2 import GATv2Conv
 from .stacked_lane_conv import LaneGraph, form_for, stacked_product
 
 __all__ = [
@@ -189,7 +189,7 @@ def set_impl(model: nn.Module, impl: str) -> None:
     fast LaneConv, native on CPU float32/float64 and pure PyTorch elsewhere, and GroupNorm of
     [N, C] rows as ``layer_norm``), ``"fast-torch"`` (the same, the LaneConv in its pure-PyTorch
     form on every device) or ``"plain"`` (the
-    reference PyG form: gather / product / ``index_add`` per relation, ``nn.GroupNorm``). The
+    reference form: gather / product / ``index_add`` per relation, ``nn.GroupNorm``). The
     parameters, state dict keys and, float32 rounding aside, the values are the same for both."""
     if impl not in IMPLS:
         raise ValueError(f"unknown implementation {impl!r}; one of {IMPLS}")
@@ -208,15 +208,7 @@ class FusionModule(nn.Module):
     def __init__(self, d: int, heads: int, head_dim: int, edge_dim: int, layers: int) -> None:
         super().__init__()
         self.att = nn.ModuleList(
-            GATv2Conv(
-                (d, d),
-                head_dim,
-                heads=heads,
-                concat=True,
-                edge_dim=edge_dim,
-                add_self_loops=False,
-            )
-            for _ in range(layers)
+            GATv2Conv((d, d), head_dim, heads=heads, edge_dim=edge_dim) for _ in range(layers)
         )
         self.self_proj = nn.ModuleList(nn.Linear(d, d, bias=False) for _ in range(layers))
         self.norm1 = nn.ModuleList(gn(d) for _ in range(layers))

@@ -31,12 +31,15 @@ class AoiErrors:
 
 def aoi_errors(pred: Prediction, batch: Mapping[str, Tensor], k: int) -> AoiErrors:
     """Errors of the ``k`` most probable modes of each AOI whose 30 future steps are all
-    observed (Argoverse 1 validation AOIs always are). minFDE: the smallest final-step error
-    among them; minADE: the mean error of that same mode; brier-minFDE: minFDE + (1 - p)^2 with p
+    observed (Argoverse 1 validation AOIs always are; equal probabilities: the lower mode index
+    first). minFDE: the smallest final-step error among them (equal errors: the more probable
+    mode); minADE: the mean error of that same mode; brier-minFDE: minFDE + (1 - p)^2 with p
     that mode's probability renormalised over the k kept modes."""
     aoi = batch["actor_is_aoi"] & batch["gt_valid"].all(dim=1)
     traj, probs, gt = pred.traj[aoi], pred.probs[aoi], batch["gt_future"][aoi]
-    top_p, top = probs.topk(k, dim=1)  # [S, k], most probable first
+    # [S, k], most probable first; ties: the lower mode index first (as infer::metrics). topk
+    # leaves the order of ties unspecified; a stable descending sort does not.
+    top_p, top = (t[:, :k] for t in probs.sort(dim=1, descending=True, stable=True))
     s = torch.arange(traj.shape[0], device=traj.device)[:, None]
     kept = traj[s, top]  # [S, k, H, 2]
     err = torch.linalg.vector_norm(kept - gt[:, None], dim=3)  # [S, k, H]

@@ -42,7 +42,7 @@ def randomise_parameters(model: nn.Module) -> None:
     """Makes every parameter of ``model`` random (from torch's generator), so that a parity check
     sees each one: those a module initialises to constants are redrawn, GroupNorm weights from
     U(0.5, 1.5) and every other one-dimensional parameter (GroupNorm and layer biases, among
-    them GATv2's output bias, which PyG zero-initialises) from N(0, 0.1^2). The parameters of
+    them GATv2's output bias, which is zero-initialised) from N(0, 0.1^2). The parameters of
     two or more dimensions (weight matrices, convolution kernels, GATv2's ``att``) keep the
     random draw of their module's initialisation; one that is constant raises ``ValueError``."""
     norm_weights = {
@@ -62,7 +62,7 @@ def randomise_parameters(model: nn.Module) -> None:
 def random_model(preset: Union[str, ModelConfig], seed: int, baseline: bool = False) -> CoopTrajNet:
     """The network of ``preset`` (a preset's name or a configuration; the Baseline with
     ``baseline``) initialised from ``seed`` with :func:`randomise_parameters`, in eval mode and
-    the PyG reference form (``"plain"``)."""
+    the reference form (``"plain"``)."""
     torch.manual_seed(seed)
     if isinstance(preset, str):
         config = config_from_preset(preset, baseline=baseline)
