@@ -154,12 +154,6 @@ pub fn check_graph(
     maps: &Path,
     out: &Path,
 ) -> Result<(), CliError> {
-    if !folder && out.extension().is_none_or(|e| e != "npz") {
-        return Err(CliError::Usage(format!(
-            "--out {}: one scene's graph is written as .npz; give FILE.npz",
-            out.display()
-        )));
-    }
     let mut inputs = as_paths(scenes);
     let maps = map_files(maps);
     inputs.extend(as_paths(&maps));
@@ -167,7 +161,14 @@ pub fn check_graph(
         let names: Vec<String> = scenes.iter().map(|s| format!("{}.npz", stem(s))).collect();
         check_output_files_in("--out", out, &names, &inputs)
     } else {
-        check_output("--out", out, &inputs)
+        check_output("--out", out, &inputs)?;
+        if out.extension().is_none_or(|e| e != "npz") {
+            return Err(CliError::Usage(format!(
+                "--out {}: one scene's graph is written as .npz; give FILE.npz",
+                out.display()
+            )));
+        }
+        Ok(())
     }
 }
 

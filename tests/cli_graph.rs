@@ -272,10 +272,16 @@ fn errors_name_the_culprit_and_exit_1() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     assert!(
-        err.contains(&format!("--out {}: one scene's graph is written as .npz", txt.display())),
+        err.contains(&format!(
+            "--out {}: one scene's graph is written as .npz",
+            txt.display()
+        )),
         "{err}"
     );
-    assert!(!err.contains("/nonexistent/maps") && !err.contains("beta"), "{err}");
+    assert!(
+        !err.contains("/nonexistent/maps") && !err.contains("beta"),
+        "{err}"
+    );
     assert!(!txt.exists());
     // An empty folder is an error that names it.
     let empty = tmp.path().join("empty");
