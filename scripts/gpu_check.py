@@ -45,10 +45,10 @@ class CheckFailed(RuntimeError):
     """A check's result is outside its bound."""
 
 
-def figure(name: str, **values: object) -> str:
-    """One ``gpu_check`` line: ``gpu_check <name> key=value ...`` (floats to 4 significant
+def figure(kind: str, **values: object) -> str:
+    """One ``gpu_check`` line: ``gpu_check <kind> key=value ...`` (floats to 4 significant
     digits, strings with a space quoted)."""
-    parts = [f"gpu_check {name}"]
+    parts = [f"gpu_check {kind}"]
     for k, v in values.items():
         text = f"{v:.4g}" if isinstance(v, float) else str(v)
         parts.append(f'{k}="{text}"' if " " in text else f"{k}={text}")
@@ -119,7 +119,7 @@ def parity(device: str, preset: str) -> List[str]:
         grads = {
             k: p.grad.detach().clone() for k, p in model.named_parameters() if p.grad is not None
         }
-        return float(loss), grads
+        return float(loss.detach()), grads
 
     ref_loss, ref_grads = loss_and_grads(plain)
     lines = []
@@ -131,11 +131,14 @@ def parity(device: str, preset: str) -> List[str]:
             raise CheckFailed(
                 f"{impl}: gradients of {sorted(set(grads) ^ set(ref_grads))} differ in presence"
             )
-        # Each gradient's largest difference over that gradient's largest magnitude.
-        worst_name, worst = "", 0.0
+        # Per gradient tensor: the norm of the difference over the norm of the reference (the
+        # bound), and the largest element's difference over the largest magnitude (reported).
+        worst_name, worst, worst_elem = "", 0.0, 0.0
         for k, g in grads.items():
-            scale = float(ref_grads[k].abs().max()) + 1e-12
-            rel = float((g - ref_grads[k]).abs().max()) / scale
+            ref = ref_grads[k]
+            rel = float((g - ref).norm()) / (float(ref.norm()) + 1e-30)
+            elem = float((g - ref).abs().max()) / (float(ref.abs().max()) + 1e-30)
+            worst_elem = max(worst_elem, elem)
             if rel > worst:
                 worst_name, worst = k, rel
         loss_rel = abs(loss - ref_loss) / max(abs(ref_loss), 1e-12)
@@ -146,12 +149,14 @@ def parity(device: str, preset: str) -> List[str]:
                 device=device,
                 dtype="float32",
                 loss_rel=loss_rel,
-                grad_rel_max=worst,
+                grad_rel_norm_max=worst,
+                grad_rel_elem_max=worst_elem,
                 worst=worst_name or "-",
             )
         )
-        # float32 through ~20 layers in two summation orders: a few 1e-5 of a gradient's scale
-        # (tests/nn/test_fast_laneconv.py); 1e-3 leaves room for CUDA's reduction orders.
+        # float32 through ~20 layers in two summation orders: on the CPU a tensor's difference
+        # is ~1e-5 of its norm, single elements up to ~1e-3 of its largest (the float64 test in
+        # tests/nn/test_fast_laneconv.py holds them to 1e-6); 1e-3 of the norm is the bound.
         if not (loss_rel <= 1e-5 and worst <= 1e-3):
             raise CheckFailed(lines[-1])
     return lines
@@ -204,7 +209,7 @@ def throughput(
             times[name].append(dt)
             if device == "cuda":
                 peaks[name] = max(peaks[name], torch.cuda.max_memory_allocated())
-        losses[name] = float(loss)
+        losses[name] = float(loss.detach())
         if not torch.isfinite(loss):
             raise CheckFailed(f"{name}: non-finite loss at its step {counts[name]}")
     lines = []

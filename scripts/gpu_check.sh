@@ -66,5 +66,6 @@ fi
 SITE=$(mktemp -d "${TMPDIR:-/tmp}/cooptraj-gpu-check.XXXXXX")
 trap 'rm -rf "$SITE"' EXIT
 "$PY" -m pip install -q --no-index --no-deps --target "$SITE" "${wheels[0]}"
-echo "gpu_check.sh: $(ldd --version 2>/dev/null | head -n 1 || echo 'glibc unknown'); wheel ${wheels[0]##*/}" >&2
+glibc=$( (ldd --version 2>/dev/null || true) | head -n 1)
+echo "gpu_check.sh: ${glibc:-glibc unknown}; wheel ${wheels[0]##*/}" >&2
 PYTHONPATH="$SITE${PYTHONPATH:+:$PYTHONPATH}" "$PY" scripts/gpu_check.py "${DRY[@]}"

@@ -79,7 +79,7 @@ def test_the_dry_run_runs_every_step_and_reports_each_figure(wheel_dir: Path) ->
     ], names
     assert [f["impl"] for f in figures if f["figure"] == "parity"] == ["fast", "fast-torch"]
     for f in figures[1:3]:
-        assert float(f["loss_rel"]) <= 1e-5 and float(f["grad_rel_max"]) <= 1e-3, f
+        assert float(f["loss_rel"]) <= 1e-5 and float(f["grad_rel_norm_max"]) <= 1e-3, f
     train = {f["impl"]: f for f in figures if f["figure"] == "train"}
     assert int(train["fast"]["steps"]) == 4 and int(train["plain"]["steps"]) == 2
     assert all(train[k]["preset"] == "paper" and train[k]["device"] == "cpu" for k in train)

@@ -132,12 +132,13 @@ class GATv2Conv(nn.Module):
         src, dst = edge_index[0], edge_index[1]
         value = self.lin_l(x_src).view(-1, h, c)
         query = self.lin_r(x_dst).view(-1, h, c)
-        z = query.index_select(0, dst) + value.index_select(0, src)
+        value_j = value.index_select(0, src)  # gathered once, for the score and the message
+        z = query.index_select(0, dst) + value_j
         z = z + self.lin_edge(edge_attr).view(-1, h, c)
         scores = (F.leaky_relu(z, self.negative_slope) * self.att).sum(-1)
         alpha = segment_softmax(scores, dst, x_dst.shape[0])
         alpha = F.dropout(alpha, p=self.dropout, training=self.training)
-        message = value.index_select(0, src) * alpha.unsqueeze(-1)
+        message = value_j * alpha.unsqueeze(-1)
         out = message.new_zeros(x_dst.shape[0], h, c).index_add(0, dst, message)
         out = out.view(-1, h * c) + self.bias
         if return_attention_weights:
