@@ -2,9 +2,9 @@
 backward, at the sizes of the network's fusion modules, on the CPU.
 
 Both layers start from the same weights (the same seed draws the same parameters, asserted
-equal) and take the same inputs; their outputs and input gradients are asserted equal (the difference under
-1e-5 of the norm: float32 sums over up to a thousand edges per node, in two orders) before any
-timing. The two then alternate, one forward + backward each in turn, so both
+equal) and take the same inputs; their outputs and input gradients are asserted equal (the
+difference under 1e-5 of the norm: float32 sums over up to a thousand edges per node, in two
+orders) before any timing. The two then alternate, one forward + backward each in turn, so both
 see the same load on the machine; the figure is the median of ``--reps`` such steps.
 
 Sizes (d = 128, 8 heads of 16, edge features 3): ``a2l`` 10,000 lanes from 60 actors over 60,000
