@@ -188,7 +188,7 @@ def throughput(
     schedule = ["fast"] * warmup + ["plain"] * warmup
     for i in range(fast_steps):
         schedule.append("fast")
-        if (i + 1) % ratio == 0 and schedule[2 * warmup :].count("plain") < plain_steps:
+        if (i + 1) % ratio == 0 and (i + 1) // ratio <= plain_steps:
             schedule.append("plain")
     counts = {k: 0 for k in models}
     for name in schedule:

@@ -8,8 +8,9 @@ orders) before any timing. The two then alternate, one forward + backward each i
 see the same load on the machine; the figure is the median of ``--reps`` such steps.
 
 Sizes (d = 128, 8 heads of 16, edge features 3): ``a2l`` 10,000 lanes from 60 actors over 60,000
-edges, ``l2a`` 60 actors from 10,000 lanes over 6,000 edges, ``a2a`` 60 actors over 1,200 edges
-(batch-64 fusion sizes are about 4x these; the same shapes at d = 32 for ``small``).
+edges, ``l2a`` 60 actors from 10,000 lanes over 6,000 edges, ``a2a`` 60 actors over 1,200 edges;
+the same shapes at d = 32 for ``small``. PyG runs as installed (without pyg_lib or torch_scatter,
+which PyPI has no wheels of, its pure-torch path).
 
     python crates/py/benches/gatv2_vs_pyg.py [--reps 30] [--threads 2]
 
@@ -62,8 +63,9 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--dims", default="128,32", help="model widths d (heads 8, head_dim d/8)")
     args = ap.parse_args()
+    if not 1 <= args.reps <= 10_000 or not 1 <= args.threads <= 1024:
+        ap.error("--reps must lie in 1..=10000 and --threads in 1..=1024")
     torch.set_num_threads(args.threads)
-    lines: List[str] = []
     for d in (int(v) for v in args.dims.split(",")):
         for name, s, t, e in CASES:
             torch.manual_seed(7)
@@ -92,11 +94,11 @@ def main() -> None:
                     times[k].append(time.perf_counter() - t0)
             ours_ms = statistics.median(times["ours"]) * 1e3
             pyg_ms = statistics.median(times["pyg"]) * 1e3
-            lines.append(
+            print(
                 f"gatv2 case={name} d={d} ours_ms={ours_ms:.3f} pyg_ms={pyg_ms:.3f} "
-                f"ratio={pyg_ms / ours_ms:.2f}"
+                f"ratio={pyg_ms / ours_ms:.2f}",
+                flush=True,
             )
-            print(lines[-1], flush=True)
 
 
 if __name__ == "__main__":

@@ -80,7 +80,7 @@ def test_every_pin_lies_in_its_range(leg: str) -> None:
                 )
 
 
-def test_the_legs_pin_no_package_twice_and_ranges_agree_across_extras() -> None:
+def test_a_package_has_one_lower_bound_across_the_extras() -> None:
     # torch's lower bound is the same in every extra (one floor leg tests them all).
     lowers = {}
     for group, reqs in groups().items():
