@@ -36,7 +36,7 @@ def installed_version(distribution: str) -> Optional[str]:
 
 def supported_range(extra: str) -> List[str]:
     """The requirements of cooptraj's ``extra`` as its metadata lists them (e.g.
-    ``["torch<2.17,>=2.11"]``); empty where cooptraj's metadata is not installed."""
+    ``["torch>=2.11,<2.17"]``); empty where cooptraj's metadata is not installed."""
     try:
         requires = metadata.requires("cooptraj") or []
     except metadata.PackageNotFoundError:
