@@ -60,9 +60,10 @@ enum Command {
         #[command(subcommand)]
         command: McapCommand,
     },
-    /// Generate a synthetic data set in Argoverse 1 format (CSVs + a vector map).
+    /// Generate a synthetic data set in Argoverse 1 format (CSVs + a vector map, or CSVs on the
+    /// real maps of --maps for `real-roads`).
     Synth {
-        /// Output folder; receives forecasting/*.csv and map_files/.
+        /// Output folder; receives forecasting/*.csv (and map_files/ for the grid families).
         #[arg(long)]
         out: PathBuf,
         /// Number of scenes.
@@ -71,10 +72,19 @@ enum Command {
         /// Random seed: the same seed gives byte-identical files.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Scenario family: `default`, or `leader-event` (every AGENT follows a leader whose
-        /// future holds one brake, acceleration or lane change; README, \"Synthetic data\").
-        #[arg(long, default_value = "default", value_parser = ["default", "leader-event"])]
+        /// Scenario family: `default`, `leader-event` (every AGENT follows a leader whose future
+        /// holds one brake, acceleration or lane change) or `real-roads` (traffic on the real
+        /// city maps of --maps with real tracking artefacts); README, \"Synthetic data\".
+        #[arg(long, default_value = "default", value_parser = ["default", "leader-event", "real-roads"])]
         family: String,
+        /// `real-roads` only: the Argoverse 1 map folder to simulate on (e.g.
+        /// ../shared/data/argoverse1/map_files); the scenes go with it, no map is copied.
+        #[arg(long)]
+        maps: Option<PathBuf>,
+        /// `real-roads` only: simulate on this city's map only (repeatable; default every city
+        /// of --maps).
+        #[arg(long = "city")]
+        cities: Vec<String>,
     },
 }
 
@@ -198,7 +208,10 @@ fn main() -> ExitCode {
             scenes,
             seed,
             family,
-        } => synth_cmd::run(&out, scenes, seed, &family).map_err(Into::into),
+            maps,
+            cities,
+        } => synth_cmd::run(&out, (scenes, seed, &family), maps.as_deref(), &cities)
+            .map_err(Into::into),
     };
     report(result)
 }

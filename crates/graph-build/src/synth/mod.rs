@@ -12,7 +12,15 @@
 //! vehicles whose future is interesting in one of these two ways: one that turns in its future,
 //! or one that follows a leader closely at the present.
 
+pub mod artefacts;
+pub mod gap_acceptance;
+pub mod gaussian;
+pub mod idm;
+pub mod lane_graph;
+pub mod lane_traffic;
 pub mod leader_event;
+pub mod overlap;
+pub mod real_roads;
 pub mod road_network;
 pub mod traffic;
 
@@ -53,17 +61,21 @@ pub enum Family {
     Default,
     /// An AGENT behind a leader whose future holds one event ([`leader_event`]).
     LeaderEvent,
+    /// Traffic on real city maps with real tracking artefacts ([`real_roads`]); needs a map
+    /// folder ([`generate_real_roads`]).
+    RealRoads,
 }
 
 impl Family {
     /// The families' names, as the command line and Python spell them.
-    pub const NAMES: [&'static str; 2] = ["default", "leader-event"];
+    pub const NAMES: [&'static str; 3] = ["default", "leader-event", real_roads::NAME];
 
     /// The family named `name` (one of [`Family::NAMES`]).
     pub fn parse(name: &str) -> Result<Family> {
         match name {
             "default" => Ok(Family::Default),
             "leader-event" => Ok(Family::LeaderEvent),
+            real_roads::NAME => Ok(Family::RealRoads),
             _ => Err(Error::InvalidArgument {
                 name: "family",
                 detail: format!("{name:?} is not one of {:?}", Family::NAMES),
@@ -76,6 +88,7 @@ impl Family {
         match self {
             Family::Default => Family::NAMES[0],
             Family::LeaderEvent => Family::NAMES[1],
+            Family::RealRoads => Family::NAMES[2],
         }
     }
 
@@ -84,7 +97,19 @@ impl Family {
         match self {
             Family::Default => Ok(simulate_scene(net, seed, index)),
             Family::LeaderEvent => Ok(leader_event::simulate(net, seed, index, true)?.0),
+            Family::RealRoads => Err(needs_maps()),
         }
+    }
+}
+
+/// The error of a real-roads request without a map folder.
+fn needs_maps() -> Error {
+    Error::InvalidArgument {
+        name: "family",
+        detail: format!(
+            "{:?} simulates traffic on real city maps: give the Argoverse 1 map folder (--maps DIR)",
+            real_roads::NAME
+        ),
     }
 }
 
@@ -229,11 +254,9 @@ pub fn generate(
     (scenes, seed, family): (usize, u64, Family),
     mut on_scene: impl FnMut(usize),
 ) -> Result<SynthReport> {
-    if scenes == 0 {
-        return Err(Error::InvalidArgument {
-            name: "scenes",
-            detail: "at least one scene is needed".into(),
-        });
+    check_scene_count(scenes)?;
+    if family == Family::RealRoads {
+        return Err(needs_maps());
     }
     let scene_dir = out.join("forecasting");
     let map_dir = out.join("map_files");
@@ -247,12 +270,7 @@ pub fn generate(
     })?;
     let map_path = map_dir.join(&map_name);
     write_atomic(&map_path, map_xml::write_map(&net.lanes).as_bytes())?;
-    remove_stale(&scene_dir, |name| {
-        name.strip_suffix(".csv")
-            .filter(|stem| stem.len() == 5)
-            .and_then(|stem| stem.parse::<usize>().ok())
-            .is_some_and(|i| i >= scenes)
-    })?;
+    remove_stale_scenes(&scene_dir, scenes)?;
     for index in 0..scenes {
         let scene = family.simulate(&net, seed, index)?;
         let path = scene_dir.join(format!("{}.csv", scene.name));
@@ -264,6 +282,48 @@ pub fn generate(
         scene_dir,
         map_path,
         lanes: net.lanes.len(),
+    })
+}
+
+/// Writes `scenes` real-roads scenes of `seed` on the maps `roads` was opened on into
+/// `out/forecasting/` (no map is copied: the scenes go with that map folder); calls
+/// `on_scene(i)` after each. Stale numbered CSVs are removed, as [`generate`] does.
+pub fn generate_real_roads(
+    out: &Path,
+    roads: &real_roads::RealRoads,
+    (scenes, seed): (usize, u64),
+    mut on_scene: impl FnMut(usize),
+) -> Result<PathBuf> {
+    check_scene_count(scenes)?;
+    let scene_dir = out.join("forecasting");
+    std::fs::create_dir_all(&scene_dir).map_err(|e| Error::io(&scene_dir, e))?;
+    remove_stale_scenes(&scene_dir, scenes)?;
+    for index in 0..scenes {
+        let scene = roads.simulate(seed, index)?;
+        let path = scene_dir.join(format!("{}.csv", scene.name));
+        write_atomic(&path, csv::write_scene(&scene).as_bytes())?;
+        on_scene(index);
+    }
+    Ok(scene_dir)
+}
+
+fn check_scene_count(scenes: usize) -> Result<()> {
+    if scenes == 0 {
+        return Err(Error::InvalidArgument {
+            name: "scenes",
+            detail: "at least one scene is needed".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Removes numbered scene CSVs `NNNNN.csv` with `NNNNN >= scenes` from `dir`.
+fn remove_stale_scenes(dir: &Path, scenes: usize) -> Result<()> {
+    remove_stale(dir, |name| {
+        name.strip_suffix(".csv")
+            .filter(|stem| stem.len() == 5)
+            .and_then(|stem| stem.parse::<usize>().ok())
+            .is_some_and(|i| i >= scenes)
     })
 }
 

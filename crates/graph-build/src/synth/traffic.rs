@@ -5,23 +5,12 @@
 
 use rand::Rng;
 
+use super::idm::idm;
 use super::road_network::{RoadNetwork, LANES_PER_DIRECTION};
 use crate::map::TurnDirection;
 
 /// Simulation step, seconds (10 Hz).
 pub const DT_S: f64 = 0.1;
-/// Vehicle length, metres (gap = distance between centres minus this).
-const VEHICLE_LENGTH_M: f64 = 4.5;
-/// IDM: maximum acceleration, m/s^2.
-const IDM_ACCEL: f64 = 1.5;
-/// IDM: comfortable deceleration, m/s^2.
-const IDM_DECEL: f64 = 2.0;
-/// Strongest deceleration a vehicle can achieve, m/s^2.
-const MAX_DECEL: f64 = 8.0;
-/// IDM: jam distance, metres.
-const IDM_JAM_GAP_M: f64 = 2.0;
-/// IDM: time headway, seconds.
-const IDM_HEADWAY_S: f64 = 1.2;
 /// Speed through a turn, m/s.
 const TURN_SPEED: f64 = 6.0;
 /// Duration of a lane change, seconds.
@@ -247,18 +236,6 @@ pub(super) fn leader(
         }
     }
     best
-}
-
-/// IDM acceleration for speed `v`, desired speed `v0`, and an optional (gap, leader speed).
-fn idm(v: f64, v0: f64, lead: Option<(f64, f64)>) -> f64 {
-    let free = 1.0 - (v / v0.max(0.1)).powi(4);
-    let interaction = lead.map_or(0.0, |(gap, lv)| {
-        let gap = (gap - VEHICLE_LENGTH_M).max(0.1);
-        let s_star = IDM_JAM_GAP_M
-            + (v * IDM_HEADWAY_S + v * (v - lv) / (2.0 * (IDM_ACCEL * IDM_DECEL).sqrt())).max(0.0);
-        (s_star / gap).powi(2)
-    });
-    (IDM_ACCEL * (free - interaction)).max(-MAX_DECEL)
 }
 
 /// Advances every vehicle by one step of [`DT_S`], with random hard brakes and discretionary

@@ -1,0 +1,10 @@
+//! Standard normal draws for the generator (Box-Muller over the seeded generator, so no
+//! distribution crate is needed and the draws are the same on every platform).
+
+use rand::Rng;
+
+/// One standard normal draw: two uniforms through Box-Muller (the cosine branch).
+pub fn normal(rng: &mut impl Rng) -> f64 {
+    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}

@@ -1,0 +1,454 @@
+//! The real-roads family: traffic simulated on real city maps ([`super::lane_traffic`] on a
+//! [`LaneGraph`]), reported with real tracking artefacts ([`super::artefacts`]). Scenes are
+//! Argoverse 1 scenes whose `CITY_NAME` is the map's city, so every reader, the builder and
+//! `evaluate --maps DIR` take them with the map folder they were made on.
+//!
+//! A scene, drawn from `(seed, index)` alone:
+//! 1. **City**: uniform over the map folder's cities (or those asked for).
+//! 2. **Centre**, weighted towards what Argoverse 1 mined for its forecasting set (Chang et al.
+//!    2019, section 4.1: vehicles at intersections, turning, changing lanes, in dense traffic): a
+//!    point on an intersection lane (probability 0.35), on a lane that branches into several
+//!    successors (0.20), on a lane with a same-direction neighbour (0.20), or on any lane (0.25);
+//!    within each class by lane length.
+//! 3. **Vehicles**: 10-80 (uniform), on lanes within 90 m of the centre, at least 7 m apart; 0-20 %
+//!    of them parked off the lanes (beside a lane without a right neighbour, 1.2-2.2 m beyond
+//!    its edge and at least 2.6 m from every centreline); 2 % of the others stand in their lane
+//!    for the whole scene (a stopped or double-parked car). Initial speeds 30-100 % of the
+//!    desired speed, below the lane's curve speed.
+//! 4. **Warm-up** of 3-10 s (uniform) so that queues form, then the 50 recorded steps over the
+//!    scene's timeline ([`artefacts::timeline`]: 10 Hz, or slower as in a third of the real
+//!    scenes).
+//! 5. **AGENT**, among the moving vehicles present at all 50 steps within 40 m of the centre at
+//!    the present: one that turns in its future (probability 0.35), changes lanes in its future
+//!    (0.15), follows a leader within 30 m at the present (0.25), or any (0.25); a class with no
+//!    member falls through to any.
+//! 6. **AV**: a vehicle present at all 50 steps 5-50 m from the AGENT at the present (else the
+//!    nearest present one).
+//! 7. A draw in which two bodies touch at a recorded step (a corner of the real maps the traffic
+//!    rules do not cover: lanes that overlap without the map saying so) is discarded and drawn
+//!    again from the next attempt's seed; 2 of the first 60 draws on the test maps were.
+//!
+//! The cooperative signal is the paper's: a transmitted path (from the future positions) reveals
+//! the successor chosen at a branch, a transmitted trajectory a leader's braking, stop or lane
+//! change before it shows in the history.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::artefacts::{self, Roles, TruthTrack};
+use super::lane_graph::{dist, LaneGraph};
+use super::lane_traffic::{self, Road, Vehicle};
+use super::overlap;
+use crate::argoverse1::map_dir::MapDir;
+use crate::error::{Error, Result};
+use crate::map::{LaneMap, TurnDirection, LANE_HALF_WIDTH_M, NO_LANE};
+use crate::scene::{City, Scene, NOW_STEP, TOTAL_STEPS};
+
+/// The family's name, as the command line and Python spell it.
+pub const NAME: &str = "real-roads";
+/// A tag mixed into the seed of this family's scenes.
+const FAMILY_TAG: u64 = 0x7265_616c_726f;
+/// Vehicles are placed on lanes within this distance of the centre, metres.
+const SPAWN_RADIUS_M: f64 = 90.0;
+/// Vehicles per scene (inclusive), parked ones included.
+pub const VEHICLES: (usize, usize) = (10, 80);
+/// Largest fraction of a scene's vehicles that are parked.
+const PARKED_FRACTION_MAX: f64 = 0.2;
+/// Fraction of moving vehicles that stand in their lane throughout.
+const STANDING_P: f64 = 0.02;
+/// Closest two placed vehicles may be, centre to centre, metres.
+const SPAWN_SPACING_M: f64 = 7.0;
+/// Warm-up range, steps (inclusive).
+const WARM_UP_STEPS: (usize, usize) = (30, 100);
+/// The AGENT is within this distance of the centre at the present, metres.
+const AGENT_RADIUS_M: f64 = 40.0;
+/// "Follows": the AGENT's leader at most this far ahead at the present, metres.
+const FOLLOW_GAP_M: f64 = 30.0;
+/// Parked actors stand at least this far from every centreline, metres.
+const PARKED_CLEARANCE_M: f64 = 2.6;
+/// Scene draws tried before a seed is declared impossible on a map.
+const MAX_ATTEMPTS: u64 = 50;
+
+/// One city ready for simulation.
+#[derive(Debug)]
+struct CityRoads {
+    map: Arc<LaneMap>,
+    graph: LaneGraph,
+    /// Per anchor class (intersection, branch, neighbour, any): lanes and cumulative lengths.
+    anchors: [(Vec<u32>, Vec<f64>); 4],
+}
+
+/// The maps of a folder, each with its traffic view, ready to simulate scenes on.
+#[derive(Debug)]
+pub struct RealRoads {
+    cities: Vec<CityRoads>,
+}
+
+/// What a scene's simulation knew, for tests: per reported track (scene order), the truth.
+#[derive(Clone, Debug)]
+pub struct Truth {
+    /// Per track: positions (metres), speed (m/s), acceleration (m/s²) and heading (unit) per step.
+    pub tracks: Vec<TrackTruth>,
+}
+
+/// The truth of one track.
+#[derive(Clone, Debug, Default)]
+pub struct TrackTruth {
+    /// Position per step, city frame, metres.
+    pub xy_m: Vec<[f64; 2]>,
+    /// Whether it exists at each step.
+    pub present: Vec<bool>,
+    /// Speed per step, m/s.
+    pub speed: Vec<f64>,
+    /// Acceleration of the step that led here, m/s².
+    pub accel: Vec<f64>,
+    /// Heading per step (unit vector of its lane's direction).
+    pub heading: Vec<[f64; 2]>,
+    /// Whether it was changing lanes at each step.
+    pub changing: Vec<bool>,
+    /// Its lane (map index) at each step; [`NO_LANE`] when parked.
+    pub lane: Vec<u32>,
+    /// Whether it is parked off the lanes.
+    pub parked: bool,
+    /// The simulated actor it reports (a tracker may cut one actor into several tracks).
+    pub actor: usize,
+}
+
+impl RealRoads {
+    /// The maps of `dir` (an Argoverse 1 map folder), restricted to `cities` when given.
+    /// Errors: an unreadable folder, a folder without maps, an unknown city, a bad map file.
+    pub fn open(dir: &Path, cities: Option<&[String]>) -> Result<Self> {
+        let maps = MapDir::open(dir)?;
+        let names: Vec<City> = match cities {
+            Some(list) if !list.is_empty() => list.iter().map(|c| City(c.clone())).collect(),
+            _ => maps.cities().cloned().collect(),
+        };
+        if names.is_empty() {
+            return Err(Error::InvalidArgument {
+                name: "maps",
+                detail: format!(
+                    "{}: no Argoverse 1 map (pruned_argoverse_<CITY>_<ID>_vector_map.xml) found",
+                    dir.display()
+                ),
+            });
+        }
+        let mut out = Vec::with_capacity(names.len());
+        for city in &names {
+            let map = maps.get(city)?;
+            out.push(CityRoads::new(map));
+        }
+        Ok(RealRoads { cities: out })
+    }
+
+    /// The cities scenes are drawn from.
+    pub fn cities(&self) -> Vec<&City> {
+        self.cities.iter().map(|c| &c.map.city).collect()
+    }
+
+    /// Scene `index` of data set `seed`.
+    pub fn simulate(&self, seed: u64, index: usize) -> Result<Scene> {
+        Ok(self.simulate_with_truth(seed, index)?.0)
+    }
+
+    /// Scene `index` of data set `seed`, with its simulated truth.
+    pub fn simulate_with_truth(&self, seed: u64, index: usize) -> Result<(Scene, Truth)> {
+        for attempt in 0..MAX_ATTEMPTS {
+            let mut rng = ChaCha8Rng::seed_from_u64(crate::seeding::mix(&[
+                FAMILY_TAG,
+                seed,
+                index as u64,
+                attempt,
+            ]));
+            let city = &self.cities[rng.random_range(0..self.cities.len())];
+            if let Some(found) = city.simulate(index, &mut rng) {
+                return Ok(found);
+            }
+        }
+        Err(Error::InvalidArgument {
+            name: "maps",
+            detail: format!(
+                "no scene with an AGENT found in {MAX_ATTEMPTS} draws of scene {index} (seed \
+                 {seed}) on the maps of {:?}: are their lanes connected?",
+                self.cities()
+            ),
+        })
+    }
+}
+
+impl CityRoads {
+    fn new(map: Arc<LaneMap>) -> Self {
+        let graph = LaneGraph::new(&map);
+        let n = map.num_lanes();
+        let class = |pred: &dyn Fn(usize) -> bool| {
+            let mut lanes = Vec::new();
+            let mut cum = Vec::new();
+            let mut total = 0.0;
+            for lane in (0..n).filter(|&l| !graph.shadowed[l] && pred(l)) {
+                total += graph.len_m[lane].max(0.1);
+                lanes.push(lane as u32);
+                cum.push(total);
+            }
+            (lanes, cum)
+        };
+        let anchors = [
+            class(&|l| map.is_intersection[l]),
+            class(&|l| map.successors_of(l).len() >= 2),
+            class(&|l| graph.left[l] != NO_LANE || graph.right[l] != NO_LANE),
+            class(&|_| true),
+        ];
+        CityRoads {
+            map,
+            graph,
+            anchors,
+        }
+    }
+
+    fn road(&self) -> Road<'_> {
+        Road {
+            map: &self.map,
+            graph: &self.graph,
+        }
+    }
+
+    /// One draw of a scene; `None` when no AGENT qualifies (the caller draws again).
+    fn simulate(&self, index: usize, rng: &mut ChaCha8Rng) -> Option<(Scene, Truth)> {
+        let road = self.road();
+        let u = rng.random::<f64>();
+        let class = [0.35, 0.55, 0.75, 1.0].iter().position(|&c| u < c).unwrap();
+        let class = if self.anchors[class].0.is_empty() { 3 } else { class };
+        let (lane, s) = pick_by_length(&self.anchors[class], &self.graph, rng)?;
+        let centre = self.graph.point(&self.map, lane as usize, s, 0.0);
+
+        // Lanes near the centre, by length.
+        let r = SPAWN_RADIUS_M;
+        let near: Vec<u32> = self
+            .map
+            .lanes_in_box([centre[0] - r, centre[1] - r], [centre[0] + r, centre[1] + r]);
+        let mut cum = Vec::with_capacity(near.len());
+        let mut total = 0.0;
+        let near: Vec<u32> = near
+            .into_iter()
+            .filter(|&l| !self.graph.shadowed[l as usize])
+            .collect();
+        for &l in &near {
+            total += self.graph.len_m[l as usize].max(0.1);
+            cum.push(total);
+        }
+        let table = (near, cum);
+        let count = rng.random_range(VEHICLES.0..=VEHICLES.1);
+        let parked_count = (count as f64 * rng.random_range(0.0..PARKED_FRACTION_MAX)).round() as usize;
+        let moving_count = count - parked_count;
+
+        let mut vehicles: Vec<Vehicle> = Vec::with_capacity(moving_count);
+        let mut tries = 0;
+        while vehicles.len() < moving_count && tries < moving_count * 30 {
+            tries += 1;
+            let Some((lane, s)) = pick_by_length(&table, &self.graph, rng) else {
+                break;
+            };
+            let p = self.graph.point(&self.map, lane as usize, s, 0.0);
+            if dist(p, centre) > r
+                || vehicles
+                    .iter()
+                    .any(|v| dist(road.position(v), p) < SPAWN_SPACING_M)
+            {
+                continue;
+            }
+            let standing = rng.random_bool(STANDING_P);
+            let v_desired = if standing {
+                0.0
+            } else {
+                lane_traffic::desired_speed(rng)
+            };
+            let v = (v_desired * rng.random_range(0.3..1.0)).min(self.graph.curve_speed[lane as usize]);
+            let mut vehicle = lane_traffic::place(road, (lane, s), (v, v_desired), rng);
+            if self.graph.junction[lane as usize] {
+                if !lane_traffic::may_hold(road, &vehicle, &vehicles) {
+                    continue;
+                }
+                lane_traffic::hold(&mut vehicle);
+            }
+            vehicles.push(vehicle);
+        }
+        if vehicles.len() < 2 {
+            return None;
+        }
+        lane_traffic::settle(road, &mut vehicles);
+        for _ in 0..rng.random_range(WARM_UP_STEPS.0..=WARM_UP_STEPS.1) {
+            lane_traffic::advance(road, &mut vehicles, lane_traffic::DT_S, rng);
+        }
+        let (durations, times) = artefacts::timeline(rng);
+
+        // Record the 50 steps.
+        let n = vehicles.len();
+        let mut tracks = vec![TrackTruth::default(); n];
+        let mut turns = vec![false; n];
+        let mut changes = vec![false; n];
+        let mut follows = vec![false; n];
+        for step in 0..TOTAL_STEPS {
+            if step == NOW_STEP {
+                for k in 0..n {
+                    follows[k] = lane_traffic::leader_gap(road, &vehicles, k)
+                        .is_some_and(|g| g <= FOLLOW_GAP_M);
+                }
+            }
+            for (k, v) in vehicles.iter().enumerate() {
+                let t = &mut tracks[k];
+                t.xy_m.push(road.position(v));
+                t.present.push(v.alive);
+                t.speed.push(v.v);
+                t.accel.push(v.a);
+                t.heading.push(road.heading(v));
+                t.changing.push(v.changing_lanes());
+                t.lane.push(v.lane);
+                if step > NOW_STEP && v.alive {
+                    turns[k] |= self.map.turn[v.lane as usize] != TurnDirection::None;
+                    changes[k] |= v.changing_lanes();
+                }
+            }
+            if step + 1 < TOTAL_STEPS {
+                lane_traffic::advance(road, &mut vehicles, durations[step], rng);
+            }
+        }
+
+        // A draw in which two vehicles touch is discarded (see the module docs).
+        for step in 0..TOTAL_STEPS {
+            let bodies: Vec<Option<([f64; 2], [f64; 2])>> = tracks
+                .iter()
+                .map(|t| t.present[step].then(|| (t.xy_m[step], t.heading[step])))
+                .collect();
+            if overlap::any_overlap(&bodies) {
+                return None;
+            }
+        }
+
+        // The AGENT and the AV.
+        let complete: Vec<usize> = (0..n).filter(|&k| tracks[k].present.iter().all(|&p| p)).collect();
+        let candidates: Vec<usize> = complete
+            .iter()
+            .copied()
+            .filter(|&k| {
+                vehicles[k].v_desired > 0.0 && dist(tracks[k].xy_m[NOW_STEP], centre) <= AGENT_RADIUS_M
+            })
+            .collect();
+        if candidates.is_empty() {
+            return None;
+        }
+        let u = rng.random::<f64>();
+        let wanted: &dyn Fn(usize) -> bool = if u < 0.35 {
+            &|k| turns[k]
+        } else if u < 0.50 {
+            &|k| changes[k]
+        } else if u < 0.75 {
+            &|k| follows[k]
+        } else {
+            &|_| true
+        };
+        let class: Vec<usize> = candidates.iter().copied().filter(|&k| wanted(k)).collect();
+        let pool = if class.is_empty() { &candidates } else { &class };
+        let agent = pool[rng.random_range(0..pool.len())];
+        let here = tracks[agent].xy_m[NOW_STEP];
+        let near_agent: Vec<usize> = complete
+            .iter()
+            .copied()
+            .filter(|&k| k != agent && (5.0..=50.0).contains(&dist(tracks[k].xy_m[NOW_STEP], here)))
+            .collect();
+        let av = if near_agent.is_empty() {
+            complete
+                .iter()
+                .copied()
+                .filter(|&k| k != agent)
+                .min_by(|&a, &b| {
+                    dist(tracks[a].xy_m[NOW_STEP], here).total_cmp(&dist(tracks[b].xy_m[NOW_STEP], here))
+                })?
+        } else {
+            near_agent[rng.random_range(0..near_agent.len())]
+        };
+
+        // Parked actors, off the lanes.
+        let mut parked: Vec<[f64; 2]> = Vec::with_capacity(parked_count);
+        let mut parked_heading: Vec<[f64; 2]> = Vec::with_capacity(parked_count);
+        let mut tries = 0;
+        while parked.len() < parked_count && tries < parked_count * 30 {
+            tries += 1;
+            let Some((lane, s)) = pick_by_length(&table, &self.graph, rng) else {
+                break;
+            };
+            let l = lane as usize;
+            if self.graph.junction[l] || self.graph.right[l] != NO_LANE {
+                continue;
+            }
+            let offset = -(LANE_HALF_WIDTH_M + rng.random_range(1.2..2.2));
+            let p = self.graph.point(&self.map, l, s, offset);
+            let box_lanes = self.map.lanes_in_box(
+                [p[0] - 6.0, p[1] - 6.0],
+                [p[0] + 6.0, p[1] + 6.0],
+            );
+            let clear = box_lanes
+                .iter()
+                .all(|&o| self.graph.distance_to(&self.map, o as usize, p) >= PARKED_CLEARANCE_M);
+            if !clear || parked.iter().any(|&q| dist(p, q) < SPAWN_SPACING_M) {
+                continue;
+            }
+            parked.push(p);
+            parked_heading.push(self.graph.heading(&self.map, l, s));
+        }
+        for (p, h) in parked.iter().zip(&parked_heading) {
+            tracks.push(TrackTruth {
+                xy_m: vec![*p; TOTAL_STEPS],
+                present: vec![true; TOTAL_STEPS],
+                speed: vec![0.0; TOTAL_STEPS],
+                accel: vec![0.0; TOTAL_STEPS],
+                heading: vec![*h; TOTAL_STEPS],
+                changing: vec![false; TOTAL_STEPS],
+                lane: vec![NO_LANE; TOTAL_STEPS],
+                parked: true,
+                actor: 0,
+            });
+        }
+
+        let truth: Vec<TruthTrack> = tracks
+            .iter()
+            .enumerate()
+            .map(|(k, t)| TruthTrack {
+                xy_m: t.xy_m.clone(),
+                present: t.present.clone(),
+                heading: t.heading.clone(),
+                standing: t.parked || vehicles.get(k).is_some_and(|v| v.v_desired == 0.0),
+            })
+            .collect();
+        let start_s = 315_970_000.0 + index as f64 * 20.0;
+        let timestamps = times.iter().map(|t| start_s + t).collect();
+        let (scene, kept) = artefacts::report(
+            (format!("{index:05}"), self.map.city.clone(), timestamps),
+            &truth,
+            Roles { agent, av },
+            rng,
+        );
+        let tracks = kept
+            .into_iter()
+            .map(|k| TrackTruth {
+                actor: k,
+                ..tracks[k].clone()
+            })
+            .collect();
+        Some((scene, Truth { tracks }))
+    }
+}
+
+/// A random point of a lane class, by length: (lane, arc length).
+fn pick_by_length(
+    (lanes, cum): &(Vec<u32>, Vec<f64>),
+    graph: &LaneGraph,
+    rng: &mut impl Rng,
+) -> Option<(u32, f64)> {
+    let total = *cum.last()?;
+    let u = rng.random_range(0.0..total);
+    let k = cum.partition_point(|&c| c <= u).min(lanes.len() - 1);
+    let lane = lanes[k];
+    let s = rng.random_range(0.0..graph.len_m[lane as usize].max(0.1));
+    Some((lane, s))
+}
