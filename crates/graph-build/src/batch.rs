@@ -14,6 +14,7 @@ use rayon::ThreadPool;
 use crate::dataset::{Dataset, Sampling};
 use crate::error::{Error, Result};
 use crate::graph::{Batch, SceneGraph};
+use crate::stream::SceneStream;
 
 /// The largest thread count a user may ask for ([`resolve_threads`]).
 pub const MAX_THREADS: i64 = 1024;
@@ -121,16 +122,35 @@ pub fn run_indexed<T: Send>(
     })?)
 }
 
+/// Anything that builds the graph of a sample index under a [`Sampling`]: scene files
+/// ([`Dataset`]) or generated scenes ([`SceneStream`]).
+pub trait GraphSource: Sync {
+    /// The graph of sample `index`.
+    fn graph(&self, index: usize, sampling: &Sampling) -> Result<SceneGraph>;
+}
+
+impl GraphSource for Dataset {
+    fn graph(&self, index: usize, sampling: &Sampling) -> Result<SceneGraph> {
+        self.get(index, sampling)
+    }
+}
+
+impl GraphSource for SceneStream {
+    fn graph(&self, index: usize, sampling: &Sampling) -> Result<SceneGraph> {
+        self.get(index, sampling)
+    }
+}
+
 /// Builds the graphs of `indices` of `dataset` on `threads` threads, in the order given; if
 /// several fail, the error of the lowest position in `indices`.
 pub fn build_graphs(
-    dataset: &Dataset,
+    dataset: &impl GraphSource,
     indices: &[usize],
     sampling: &Sampling,
     threads: usize,
 ) -> Result<Vec<SceneGraph>> {
     run_indexed(indices.len(), threads, |i| {
-        dataset.get(indices[i], sampling)
+        dataset.graph(indices[i], sampling)
     })
 }
 
@@ -138,7 +158,7 @@ pub fn build_graphs(
 /// collation and the release of the per-scene graphs run in the pool too. If several scenes
 /// fail, the error is that of the lowest position in `indices`.
 pub fn build_batch(
-    dataset: &Dataset,
+    dataset: &impl GraphSource,
     indices: &[usize],
     sampling: &Sampling,
     threads: usize,
@@ -150,7 +170,7 @@ pub fn build_batch(
         let graphs: Vec<SceneGraph> = in_order(
             indices
                 .par_iter()
-                .map(|&i| dataset.get(i, sampling))
+                .map(|&i| dataset.graph(i, sampling))
                 .collect(),
         )?;
         let batch = Batch::collate_in_pool(&graphs);

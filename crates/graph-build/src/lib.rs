@@ -13,7 +13,8 @@
 //!    [`SceneGraph`] (checked by [`SceneGraph::validate`]); [`dataset`] builds them from files,
 //!    [`batch`] many at once and collates them ([`Batch::collate`]) into a [`Batch`]; [`npz`]
 //!    writes them as NumPy archives;
-//! 5. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model.
+//! 5. **synthesise**: [`synth`] writes Argoverse-format scenes and maps from a traffic model;
+//!    [`stream`] builds a fresh generated scene for every sample, with no file in between.
 //!
 //! All positions in the city frame are f64 metres; local-frame positions are f32 metres.
 
@@ -29,6 +30,7 @@ pub mod map;
 pub mod npz;
 pub mod scene;
 pub mod seeding;
+pub mod stream;
 pub mod synth;
 
 pub use argoverse1::map_dir::MapDir;

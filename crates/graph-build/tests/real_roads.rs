@@ -7,14 +7,14 @@
 use std::path::{Path, PathBuf};
 
 use graph_build::argoverse1::csv::{parse_scene, write_scene};
+use graph_build::coop::sample::CoopConfig;
+use graph_build::graph::build_scene_graph;
 use graph_build::map::LANE_HALF_WIDTH_M;
 use graph_build::scene::{ObjectType, TOTAL_STEPS};
 use graph_build::synth::artefacts::{self, Roles, TruthTrack};
 use graph_build::synth::lane_graph::LaneGraph;
 use graph_build::synth::lane_traffic::MAX_SPEED;
 use graph_build::synth::real_roads::{RealRoads, Truth, VEHICLES};
-use graph_build::coop::sample::CoopConfig;
-use graph_build::graph::build_scene_graph;
 use graph_build::{Error, MapDir};
 use rand::SeedableRng;
 
@@ -84,10 +84,18 @@ fn vehicles_keep_to_real_lanes_and_physical_bounds_and_never_overlap() {
                 if !t.present[step] {
                     continue;
                 }
-                assert!((0.0..=MAX_SPEED).contains(&t.speed[step]), "{}", t.speed[step]);
+                assert!(
+                    (0.0..=MAX_SPEED).contains(&t.speed[step]),
+                    "{}",
+                    t.speed[step]
+                );
                 if step > 0 && t.present[step - 1] {
                     let a = t.accel[step];
-                    assert!((-8.0 - 1e-9..=1.5 + 1e-9).contains(&a), "scene {} track {k}: {a}", scene.name);
+                    assert!(
+                        (-8.0 - 1e-9..=1.5 + 1e-9).contains(&a),
+                        "scene {} track {k}: {a}",
+                        scene.name
+                    );
                 }
                 if t.parked || t.changing[step] {
                     continue;
@@ -98,7 +106,11 @@ fn vehicles_keep_to_real_lanes_and_physical_bounds_and_never_overlap() {
                     .iter()
                     .map(|&l| graph.distance_to(&map, l as usize, p))
                     .fold(f64::INFINITY, f64::min);
-                assert!(d <= LANE_HALF_WIDTH_M, "scene {} track {k} step {step}: {d} m off", scene.name);
+                assert!(
+                    d <= LANE_HALF_WIDTH_M,
+                    "scene {} track {k} step {step}: {d} m off",
+                    scene.name
+                );
                 checked += 1;
             }
             // Yaw rate over 1 s windows, rad/s, while moving.
@@ -106,7 +118,11 @@ fn vehicles_keep_to_real_lanes_and_physical_bounds_and_never_overlap() {
                 if t.present[step] && t.present[step - 10] && t.speed[step] > 1.0 {
                     let (h0, h1) = (t.heading[step - 10], t.heading[step]);
                     let dh = (h0[0] * h1[1] - h0[1] * h1[0]).atan2(h0[0] * h1[0] + h0[1] * h1[1]);
-                    assert!(dh.abs() <= MAX_YAW_RAD_PER_S, "scene {} track {k}: yaw {dh} rad in 1 s", scene.name);
+                    assert!(
+                        dh.abs() <= MAX_YAW_RAD_PER_S,
+                        "scene {} track {k}: yaw {dh} rad in 1 s",
+                        scene.name
+                    );
                     moving_steps += 1;
                 }
             }
@@ -137,7 +153,10 @@ fn vehicles_keep_to_real_lanes_and_physical_bounds_and_never_overlap() {
             }
         }
     }
-    assert!(checked > 10_000 && moving_steps > 1000, "{checked} {moving_steps}");
+    assert!(
+        checked > 10_000 && moving_steps > 1000,
+        "{checked} {moving_steps}"
+    );
 }
 
 #[test]
@@ -149,9 +168,16 @@ fn every_scene_reads_back_builds_and_has_a_complete_agent_on_both_cities() {
         cities.insert(scene.city.0.clone());
         assert_eq!(scene.object_types[0], ObjectType::Agent);
         assert_eq!(scene.object_types[1], ObjectType::Av);
-        assert!((0..TOTAL_STEPS).all(|s| scene.position(0, s).is_some()), "AGENT incomplete");
-        assert!((0..TOTAL_STEPS).all(|s| scene.position(1, s).is_some()), "AV incomplete");
-        let actors: std::collections::BTreeSet<usize> = truth.tracks.iter().map(|t| t.actor).collect();
+        assert!(
+            (0..TOTAL_STEPS).all(|s| scene.position(0, s).is_some()),
+            "AGENT incomplete"
+        );
+        assert!(
+            (0..TOTAL_STEPS).all(|s| scene.position(1, s).is_some()),
+            "AV incomplete"
+        );
+        let actors: std::collections::BTreeSet<usize> =
+            truth.tracks.iter().map(|t| t.actor).collect();
         assert!(actors.len() <= VEHICLES.1);
         assert!(scene.timestamps_s.windows(2).all(|w| w[1] > w[0]));
         // Through the CSV writer and reader, then the graph builder.
@@ -184,7 +210,10 @@ fn one_city_only_and_clear_errors() {
     }
     let e = RealRoads::open(&fixture_maps(), Some(&["BOS".to_string()])).unwrap_err();
     assert!(matches!(e, Error::UnknownCity { .. }), "{e}");
-    assert!(e.to_string().contains("BOS") && e.to_string().contains("MIA, PIT"), "{e}");
+    assert!(
+        e.to_string().contains("BOS") && e.to_string().contains("MIA, PIT"),
+        "{e}"
+    );
     let e = RealRoads::open(Path::new("/no/such/maps"), None).unwrap_err();
     assert!(e.to_string().contains("/no/such/maps"), "{e}");
     let empty = tempfile::tempdir().unwrap();
@@ -249,15 +278,28 @@ fn artefacts_appear_at_their_stated_rates() {
             }
         }
     }
-    assert!(within(starts, fresh, artefacts::STALE_REPEAT_P.1), "{starts}/{fresh}");
-    assert!(within(goes_on, repeats, artefacts::STALE_REPEAT_CONTINUE_P.1), "{goes_on}/{repeats}");
+    assert!(
+        within(starts, fresh, artefacts::STALE_REPEAT_P.1),
+        "{starts}/{fresh}"
+    );
+    assert!(
+        within(goes_on, repeats, artefacts::STALE_REPEAT_CONTINUE_P.1),
+        "{goes_on}/{repeats}"
+    );
     // Fragments: about 1 + 49 FRAGMENT_P tracks per actor (a few short ones dropped).
     let tracks_per_actor = (scene.num_tracks() - 2) as f64 / (n - 2) as f64;
     let expected = 1.0 + 49.0 * artefacts::FRAGMENT_P;
-    assert!((tracks_per_actor / expected - 1.0).abs() < 0.08, "{tracks_per_actor} vs {expected}");
+    assert!(
+        (tracks_per_actor / expected - 1.0).abs() < 0.08,
+        "{tracks_per_actor} vs {expected}"
+    );
     // A dropout keeps the id: a gap inside a track.
     let tracks = scene.num_tracks() - 2;
-    assert!(within(gaps, tracks, artefacts::DROPOUT_P * 0.9) || within(gaps, tracks, artefacts::DROPOUT_P), "{gaps}/{tracks}");
+    assert!(
+        within(gaps, tracks, artefacts::DROPOUT_P * 0.9)
+            || within(gaps, tracks, artefacts::DROPOUT_P),
+        "{gaps}/{tracks}"
+    );
     // Noise along (x) and across (y) the heading: per-track sds with the stated medians.
     let mut along = Vec::new();
     let mut across = Vec::new();
@@ -266,21 +308,31 @@ fn artefacts_appear_at_their_stated_rates() {
         // Fresh reports only (a stale repeat's error is the motion it missed).
         let e: Vec<[f64; 2]> = (0..TOTAL_STEPS)
             .filter(|&s| s == 0 || scene.position(t, s) != scene.position(t, s - 1))
-            .filter_map(|s| scene.position(t, s).map(|p| [p[0] - truth_t.xy_m[s][0], p[1] - truth_t.xy_m[s][1]]))
+            .filter_map(|s| {
+                scene
+                    .position(t, s)
+                    .map(|p| [p[0] - truth_t.xy_m[s][0], p[1] - truth_t.xy_m[s][1]])
+            })
             .collect();
         if e.len() >= 20 {
-            let rms = |k: usize| (e.iter().map(|x| x[k] * x[k]).sum::<f64>() / e.len() as f64).sqrt();
+            let rms =
+                |k: usize| (e.iter().map(|x| x[k] * x[k]).sum::<f64>() / e.len() as f64).sqrt();
             along.push(rms(0));
             across.push(rms(1));
         }
     }
-    for (v, want) in [(&mut along, artefacts::NOISE_SD_OTHERS_M.0), (&mut across, artefacts::NOISE_SD_OTHERS_M.1)] {
+    for (v, want) in [
+        (&mut along, artefacts::NOISE_SD_OTHERS_M.0),
+        (&mut across, artefacts::NOISE_SD_OTHERS_M.1),
+    ] {
         v.sort_by(f64::total_cmp);
         let median = v[v.len() / 2];
         assert!((median / want - 1.0).abs() < 0.12, "{median} vs {want}");
     }
     // The AGENT and the AV: every step, the AV never stale.
-    assert!((0..TOTAL_STEPS).all(|s| scene.position(0, s).is_some() && scene.position(1, s).is_some()));
+    assert!(
+        (0..TOTAL_STEPS).all(|s| scene.position(0, s).is_some() && scene.position(1, s).is_some())
+    );
     assert!((1..TOTAL_STEPS).all(|s| scene.position(1, s) != scene.position(1, s - 1)));
 }
 
@@ -295,17 +347,26 @@ fn timelines_are_10_hz_with_jitter_or_slower_as_stated() {
         assert!(t.windows(2).all(|w| w[1] > w[0]));
         if dt.iter().all(|&d| d == 0.1) {
             let bound = 3.0 * artefacts::TIMESTAMP_JITTER_SD_S + 1e-12;
-            assert!(t.iter().enumerate().all(|(k, x)| (x - 0.1 * k as f64).abs() <= bound));
+            assert!(t
+                .iter()
+                .enumerate()
+                .all(|(k, x)| (x - 0.1 * k as f64).abs() <= bound));
         } else {
             slow += 1;
             assert!(dt.iter().all(|&d| (0.05..=0.5).contains(&d)));
             let mean = dt.iter().sum::<f64>() / dt.len() as f64;
             assert!((0.09..=0.3).contains(&mean), "{mean}");
             // The simulated durations are the timestamps' differences.
-            assert!(t.windows(2).zip(&dt).all(|(w, d)| ((w[1] - w[0]) - d).abs() < 1e-12));
+            assert!(t
+                .windows(2)
+                .zip(&dt)
+                .all(|(w, d)| ((w[1] - w[0]) - d).abs() < 1e-12));
         }
     }
-    assert!(within(slow, draws, artefacts::SLOW_SCENE_P), "{slow}/{draws}");
+    assert!(
+        within(slow, draws, artefacts::SLOW_SCENE_P),
+        "{slow}/{draws}"
+    );
 }
 
 #[test]
@@ -332,7 +393,8 @@ fn others_are_reported_only_near_the_av() {
 #[test]
 fn the_full_city_maps_of_the_shared_data_set() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..");
-    let Some(dir) = shared_data::argoverse1(&root, "skipping real-roads on the full city maps") else {
+    let Some(dir) = shared_data::argoverse1(&root, "skipping real-roads on the full city maps")
+    else {
         return;
     };
     let roads = RealRoads::open(&dir.join("map_files"), None).unwrap();

@@ -23,11 +23,17 @@ pub struct Neighbour {
 
 /// Whether a vehicle at speed `v` (desired speed `v_desired`) may move between `ahead` (its new
 /// leader) and `behind` (its new follower) in the target lane.
-pub fn accepts(v: f64, v_desired: f64, ahead: Option<Neighbour>, behind: Option<Neighbour>) -> bool {
+pub fn accepts(
+    v: f64,
+    v_desired: f64,
+    ahead: Option<Neighbour>,
+    behind: Option<Neighbour>,
+) -> bool {
     let room = |n: &Neighbour| n.gap_m - VEHICLE_LENGTH_M >= IDM_JAM_GAP_M;
-    let me_ok = ahead.is_none_or(|a| room(&a) && idm(v, v_desired, Some((a.gap_m, a.v))) >= -B_SAFE_MS2);
-    let them_ok = behind
-        .is_none_or(|b| room(&b) && idm(b.v, b.v_desired, Some((b.gap_m, v))) >= -B_SAFE_MS2);
+    let me_ok =
+        ahead.is_none_or(|a| room(&a) && idm(v, v_desired, Some((a.gap_m, a.v))) >= -B_SAFE_MS2);
+    let them_ok =
+        behind.is_none_or(|b| room(&b) && idm(b.v, b.v_desired, Some((b.gap_m, v))) >= -B_SAFE_MS2);
     me_ok && them_ok
 }
 
@@ -36,7 +42,11 @@ mod tests {
     use super::*;
 
     fn n(gap_m: f64, v: f64) -> Option<Neighbour> {
-        Some(Neighbour { gap_m, v, v_desired: 12.0 })
+        Some(Neighbour {
+            gap_m,
+            v,
+            v_desired: 12.0,
+        })
     }
 
     #[test]

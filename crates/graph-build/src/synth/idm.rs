@@ -27,4 +27,3 @@ pub(super) fn idm(v: f64, v0: f64, lead: Option<(f64, f64)>) -> f64 {
     });
     (IDM_ACCEL * (free - interaction)).max(-MAX_DECEL)
 }
-

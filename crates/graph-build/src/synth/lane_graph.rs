@@ -149,9 +149,8 @@ impl LaneGraph {
     fn crosses_another_lane(&self, map: &LaneMap, lane: usize) -> bool {
         let pts = map.centerline(lane);
         let (lo, hi) = bounds(pts);
-        let linked = |o: u32| {
-            map.successors_of(lane).contains(&o) || map.predecessors_of(lane).contains(&o)
-        };
+        let linked =
+            |o: u32| map.successors_of(lane).contains(&o) || map.predecessors_of(lane).contains(&o);
         map.lanes_in_box(lo, hi).into_iter().any(|o| {
             let ou = o as usize;
             ou != lane
@@ -243,7 +242,10 @@ impl LaneGraph {
     }
 
     fn arc<'a>(&'a self, map: &LaneMap, lane: usize) -> &'a [f64] {
-        let (a, b) = (map.centerline_offsets[lane], map.centerline_offsets[lane + 1]);
+        let (a, b) = (
+            map.centerline_offsets[lane],
+            map.centerline_offsets[lane + 1],
+        );
         &self.arc_m[a as usize..b as usize]
     }
 }
@@ -315,7 +317,10 @@ fn crossing_angle(p0: [f64; 2], p1: [f64; 2], q0: [f64; 2], q1: [f64; 2]) -> f64
     if !crosses {
         return 0.0;
     }
-    let (u, w) = ([p1[0] - p0[0], p1[1] - p0[1]], [q1[0] - q0[0], q1[1] - q0[1]]);
+    let (u, w) = (
+        [p1[0] - p0[0], p1[1] - p0[1]],
+        [q1[0] - q0[0], q1[1] - q0[1]],
+    );
     let cos = (u[0] * w[0] + u[1] * w[1]).abs() / ((u[0].hypot(u[1])) * (w[0].hypot(w[1])));
     cos.clamp(0.0, 1.0).acos()
 }
@@ -375,9 +380,21 @@ mod tests {
         let g = LaneGraph::new(&map);
         assert_eq!(g.len_m, vec![20.0]);
         assert_eq!(g.point(&map, 0, 5.0, 0.0), [5.0, 0.0]);
-        assert_eq!(g.point(&map, 0, 5.0, 1.0), [5.0, 1.0], "left of east is north");
-        assert_eq!(g.point(&map, 0, 15.0, 1.0), [9.0, 5.0], "left of north is west");
-        assert_eq!(g.point(&map, 0, 22.0, 0.0), [10.0, 12.0], "extended past the end");
+        assert_eq!(
+            g.point(&map, 0, 5.0, 1.0),
+            [5.0, 1.0],
+            "left of east is north"
+        );
+        assert_eq!(
+            g.point(&map, 0, 15.0, 1.0),
+            [9.0, 5.0],
+            "left of north is west"
+        );
+        assert_eq!(
+            g.point(&map, 0, 22.0, 0.0),
+            [10.0, 12.0],
+            "extended past the end"
+        );
         assert_eq!(g.heading(&map, 0, 12.0), [0.0, 1.0]);
         assert_eq!(g.project(&map, 0, [4.0, -2.0]), (4.0, -2.0));
         assert_eq!(g.project(&map, 0, [12.0, 5.0]), (15.0, -2.0));
@@ -389,9 +406,9 @@ mod tests {
     #[test]
     fn crossing_and_merging_lanes_conflict_diverging_ones_do_not() {
         let lanes = [
-            lane(1, vec![[0.0, 0.0], [20.0, 0.0]], true),  // west to east
+            lane(1, vec![[0.0, 0.0], [20.0, 0.0]], true), // west to east
             lane(2, vec![[10.0, -10.0], [10.0, 10.0]], true), // crosses 1
-            lane(3, vec![[0.0, 0.0], [20.0, 8.0]], true),  // diverges from 1
+            lane(3, vec![[0.0, 0.0], [20.0, 8.0]], true), // diverges from 1
             lane(4, vec![[0.0, 30.0], [20.0, 30.0]], true), // far away
             lane(5, vec![[5.0, -10.0], [19.0, 0.0]], true), // merges into 1's end
             lane(6, vec![[0.0, 60.0], [20.0, 80.0]], false), // not an intersection lane

@@ -18,11 +18,10 @@
 //!   4-6 s on average, Lee et al. 2004);
 //! - hard brakes: 0.0015 per step, 3-6 m/s² for 1-2.5 s.
 
-
 use rand::Rng;
 
-use super::gaussian::normal;
 use super::gap_acceptance::{accepts, Neighbour};
+use super::gaussian::normal;
 use super::idm::{idm, IDM_DECEL, MAX_DECEL, VEHICLE_LENGTH_M};
 use super::lane_graph::LaneGraph;
 use crate::map::{LaneMap, NO_LANE};
@@ -237,9 +236,12 @@ fn held_lanes<'a>(road: Road<'a>, v: &'a Vehicle) -> impl Iterator<Item = u32> +
 /// Whether any of `lanes` conflicts with any lane in `held`.
 fn conflicts(road: Road, lanes: &[u32], held: impl Iterator<Item = u32>) -> bool {
     held.into_iter().any(|h| {
-        lanes
-            .iter()
-            .any(|&l| road.graph.conflicts_of(l as usize).binary_search(&h).is_ok())
+        lanes.iter().any(|&l| {
+            road.graph
+                .conflicts_of(l as usize)
+                .binary_search(&h)
+                .is_ok()
+        })
     })
 }
 
@@ -258,8 +260,7 @@ pub fn hold(v: &mut Vehicle) {
 }
 
 /// Vehicles per lane, sorted by arc length: `(s, index)`.
-type Occupancy =
-    std::collections::HashMap<u32, Vec<(f64, usize)>, foldhash::fast::FixedState>;
+type Occupancy = std::collections::HashMap<u32, Vec<(f64, usize)>, foldhash::fast::FixedState>;
 
 fn occupancy(vehicles: &[Vehicle]) -> Occupancy {
     let mut occ: Occupancy = Occupancy::with_hasher(foldhash::fast::FixedState::with_seed(0));
@@ -396,7 +397,10 @@ fn corridor_leader(
     let mut best: Option<(f64, f64)> = None;
     let x = pos[me][0];
     let from = by_x.partition_point(|&j| pos[j][0] < x - CORRIDOR_AHEAD_M);
-    for &j in by_x[from..].iter().take_while(|&&j| pos[j][0] <= x + CORRIDOR_AHEAD_M) {
+    for &j in by_x[from..]
+        .iter()
+        .take_while(|&&j| pos[j][0] <= x + CORRIDOR_AHEAD_M)
+    {
         let u = &vehicles[j];
         if j == me || !u.alive {
             continue;
@@ -486,8 +490,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
                 && !v.holds_intersection
                 && matches!(v.stop, Stop::Through | Stop::Waited)
                 && next_intersection(road, v).is_some_and(|(d, _)| {
-                    d <= v.v * v.v / (2.0 * IDM_DECEL) + 10.0
-                        && leads[k].is_none_or(|(g, _)| g > d)
+                    d <= v.v * v.v / (2.0 * IDM_DECEL) + 10.0 && leads[k].is_none_or(|(g, _)| g > d)
                 })
         })
         .collect();
@@ -611,20 +614,31 @@ fn lane_change_choice(
         return None;
     }
     let slow = lead.is_some_and(|(g, j)| g < 40.0 && vehicles[j].v < v.v_desired - 3.0);
-    let p = if slow { LANE_CHANGE_P.1 } else { LANE_CHANGE_P.0 };
+    let p = if slow {
+        LANE_CHANGE_P.1
+    } else {
+        LANE_CHANGE_P.0
+    };
     if !rng.random_bool((p * scale).min(1.0)) {
         return None;
     }
     let side = rng.random_bool(0.5);
     let (first, second) = if side {
-        (road.graph.left[v.lane as usize], road.graph.right[v.lane as usize])
+        (
+            road.graph.left[v.lane as usize],
+            road.graph.right[v.lane as usize],
+        )
     } else {
-        (road.graph.right[v.lane as usize], road.graph.left[v.lane as usize])
+        (
+            road.graph.right[v.lane as usize],
+            road.graph.left[v.lane as usize],
+        )
     };
     let duration = rng.random_range(LANE_CHANGE_S.0..LANE_CHANGE_S.1);
     let here = road.position(v);
     for target in [first, second] {
-        if target == NO_LANE || road.is_intersection(target) || road.graph.shadowed[target as usize] {
+        if target == NO_LANE || road.is_intersection(target) || road.graph.shadowed[target as usize]
+        {
             continue;
         }
         let (s, d) = road.graph.project(road.map, target as usize, here);

@@ -25,7 +25,10 @@ pub fn any_overlap(bodies: &[Option<([f64; 2], [f64; 2])>]) -> bool {
     let mut present: Vec<([f64; 2], [f64; 2])> = bodies.iter().flatten().copied().collect();
     present.sort_by(|a, b| a.0[0].total_cmp(&b.0[0]));
     for (i, &(p, h)) in present.iter().enumerate() {
-        for &(q, g) in present[i + 1..].iter().take_while(|(q, _)| q[0] - p[0] <= reach) {
+        for &(q, g) in present[i + 1..]
+            .iter()
+            .take_while(|(q, _)| q[0] - p[0] <= reach)
+        {
             if (q[1] - p[1]).abs() <= reach && bodies_overlap(p, h, q, g) {
                 return true;
             }

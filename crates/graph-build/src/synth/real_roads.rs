@@ -143,6 +143,29 @@ impl RealRoads {
         Ok(RealRoads { cities: out })
     }
 
+    /// The map of `city` (one of [`RealRoads::cities`]).
+    pub fn map(&self, city: &City) -> Result<Arc<LaneMap>> {
+        self.cities
+            .iter()
+            .find(|c| &c.map.city == city)
+            .map(|c| c.map.clone())
+            .ok_or_else(|| Error::UnknownCity {
+                city: city.0.clone(),
+                dir: self.cities[0]
+                    .map
+                    .source
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .to_path_buf(),
+                available: self
+                    .cities()
+                    .iter()
+                    .map(|c| c.0.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
     /// The cities scenes are drawn from.
     pub fn cities(&self) -> Vec<&City> {
         self.cities.iter().map(|c| &c.map.city).collect()
@@ -218,15 +241,20 @@ impl CityRoads {
         let road = self.road();
         let u = rng.random::<f64>();
         let class = [0.35, 0.55, 0.75, 1.0].iter().position(|&c| u < c).unwrap();
-        let class = if self.anchors[class].0.is_empty() { 3 } else { class };
+        let class = if self.anchors[class].0.is_empty() {
+            3
+        } else {
+            class
+        };
         let (lane, s) = pick_by_length(&self.anchors[class], &self.graph, rng)?;
         let centre = self.graph.point(&self.map, lane as usize, s, 0.0);
 
         // Lanes near the centre, by length.
         let r = SPAWN_RADIUS_M;
-        let near: Vec<u32> = self
-            .map
-            .lanes_in_box([centre[0] - r, centre[1] - r], [centre[0] + r, centre[1] + r]);
+        let near: Vec<u32> = self.map.lanes_in_box(
+            [centre[0] - r, centre[1] - r],
+            [centre[0] + r, centre[1] + r],
+        );
         let mut cum = Vec::with_capacity(near.len());
         let mut total = 0.0;
         let near: Vec<u32> = near
@@ -239,7 +267,8 @@ impl CityRoads {
         }
         let table = (near, cum);
         let count = rng.random_range(VEHICLES.0..=VEHICLES.1);
-        let parked_count = (count as f64 * rng.random_range(0.0..PARKED_FRACTION_MAX)).round() as usize;
+        let parked_count =
+            (count as f64 * rng.random_range(0.0..PARKED_FRACTION_MAX)).round() as usize;
         let moving_count = count - parked_count;
 
         let mut vehicles: Vec<Vehicle> = Vec::with_capacity(moving_count);
@@ -263,7 +292,8 @@ impl CityRoads {
             } else {
                 lane_traffic::desired_speed(rng)
             };
-            let v = (v_desired * rng.random_range(0.3..1.0)).min(self.graph.curve_speed[lane as usize]);
+            let v =
+                (v_desired * rng.random_range(0.3..1.0)).min(self.graph.curve_speed[lane as usize]);
             let mut vehicle = lane_traffic::place(road, (lane, s), (v, v_desired), rng);
             if self.graph.junction[lane as usize] {
                 if !lane_traffic::may_hold(road, &vehicle, &vehicles) {
@@ -326,12 +356,15 @@ impl CityRoads {
         }
 
         // The AGENT and the AV.
-        let complete: Vec<usize> = (0..n).filter(|&k| tracks[k].present.iter().all(|&p| p)).collect();
+        let complete: Vec<usize> = (0..n)
+            .filter(|&k| tracks[k].present.iter().all(|&p| p))
+            .collect();
         let candidates: Vec<usize> = complete
             .iter()
             .copied()
             .filter(|&k| {
-                vehicles[k].v_desired > 0.0 && dist(tracks[k].xy_m[NOW_STEP], centre) <= AGENT_RADIUS_M
+                vehicles[k].v_desired > 0.0
+                    && dist(tracks[k].xy_m[NOW_STEP], centre) <= AGENT_RADIUS_M
             })
             .collect();
         if candidates.is_empty() {
@@ -348,7 +381,11 @@ impl CityRoads {
             &|_| true
         };
         let class: Vec<usize> = candidates.iter().copied().filter(|&k| wanted(k)).collect();
-        let pool = if class.is_empty() { &candidates } else { &class };
+        let pool = if class.is_empty() {
+            &candidates
+        } else {
+            &class
+        };
         let agent = pool[rng.random_range(0..pool.len())];
         let here = tracks[agent].xy_m[NOW_STEP];
         let near_agent: Vec<usize> = complete
@@ -362,7 +399,8 @@ impl CityRoads {
                 .copied()
                 .filter(|&k| k != agent)
                 .min_by(|&a, &b| {
-                    dist(tracks[a].xy_m[NOW_STEP], here).total_cmp(&dist(tracks[b].xy_m[NOW_STEP], here))
+                    dist(tracks[a].xy_m[NOW_STEP], here)
+                        .total_cmp(&dist(tracks[b].xy_m[NOW_STEP], here))
                 })?
         } else {
             near_agent[rng.random_range(0..near_agent.len())]
@@ -383,10 +421,9 @@ impl CityRoads {
             }
             let offset = -(LANE_HALF_WIDTH_M + rng.random_range(1.2..2.2));
             let p = self.graph.point(&self.map, l, s, offset);
-            let box_lanes = self.map.lanes_in_box(
-                [p[0] - 6.0, p[1] - 6.0],
-                [p[0] + 6.0, p[1] + 6.0],
-            );
+            let box_lanes = self
+                .map
+                .lanes_in_box([p[0] - 6.0, p[1] - 6.0], [p[0] + 6.0, p[1] + 6.0]);
             let clear = box_lanes
                 .iter()
                 .all(|&o| self.graph.distance_to(&self.map, o as usize, p) >= PARKED_CLEARANCE_M);
