@@ -278,9 +278,12 @@ fn artefacts_appear_at_their_stated_rates() {
             }
         }
     }
+    // Prone tracks cluster the repeats: the overall rate within 8 %, not a binomial interval.
+    let rate = starts as f64 / fresh as f64;
+    let want = artefacts::STALE_PRONE_P.1 * artefacts::STALE_REPEAT_P.1;
     assert!(
-        within(starts, fresh, artefacts::STALE_REPEAT_P.1),
-        "{starts}/{fresh}"
+        (rate / want - 1.0).abs() < 0.08,
+        "{starts}/{fresh} against {want}"
     );
     assert!(
         within(goes_on, repeats, artefacts::STALE_REPEAT_CONTINUE_P.1),
@@ -382,7 +385,7 @@ fn others_are_reported_only_near_the_av() {
             if let Some(p) = scene.position(t, s) {
                 let av = truth[1].xy_m[s];
                 let d = ((p[0] - av[0]).powi(2) + (p[1] - av[1]).powi(2)).sqrt();
-                assert!(d <= artefacts::VISIBILITY_RANGE_M + 2.0, "{d}");
+                assert!(d <= artefacts::VISIBILITY_RANGE_M.1 + 2.0, "{d}");
                 reported += 1;
             }
         }

@@ -14,12 +14,14 @@ mod errors;
 mod kernels;
 mod lane_conv_layer;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use graph_build::batch::build_batch;
 use graph_build::coop::sample::{CoopConfig, Mode};
 use graph_build::graph::arrays::{Array, Data};
+use graph_build::stream::SceneStream;
+use graph_build::synth::{real_roads::RealRoads, Family};
 use graph_build::{Batch, SceneGraph};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -107,18 +109,60 @@ fn parse_mode(py: Python<'_>, mode: &str) -> PyResult<Mode> {
     match mode {
         "train" => Ok(Mode::Train),
         "eval" => Ok(Mode::Eval),
+        "mixed" => Ok(Mode::Mixed),
         other => raise(
             py,
             "ArgumentError",
-            format!("mode must be 'train' or 'eval', not {other:?}"),
+            format!("mode must be 'train', 'eval' or 'mixed', not {other:?}"),
         ),
     }
 }
 
-/// Scene files with their maps, built into graphs on demand (see `cooptraj.ArgoverseDataset`).
+/// Where a [`Dataset`]'s samples come from.
+enum Source {
+    /// Scene files and their maps.
+    Files(graph_build::Dataset),
+    /// A fresh generated scene per sample.
+    Stream(SceneStream),
+}
+
+impl Source {
+    fn len(&self) -> usize {
+        match self {
+            Source::Files(d) => d.len(),
+            Source::Stream(s) => s.len(),
+        }
+    }
+
+    fn get(
+        &self,
+        index: usize,
+        sampling: &graph_build::Sampling,
+    ) -> graph_build::Result<SceneGraph> {
+        match self {
+            Source::Files(d) => d.get(index, sampling),
+            Source::Stream(s) => s.get(index, sampling),
+        }
+    }
+
+    fn batch(
+        &self,
+        indices: &[usize],
+        sampling: &graph_build::Sampling,
+        threads: usize,
+    ) -> graph_build::Result<graph_build::Batch> {
+        match self {
+            Source::Files(d) => build_batch(d, indices, sampling, threads),
+            Source::Stream(s) => build_batch(s, indices, sampling, threads),
+        }
+    }
+}
+
+/// Scene files with their maps, or a stream of generated scenes, built into graphs on demand
+/// (see `cooptraj.ArgoverseDataset` and `cooptraj.SyntheticStream`).
 #[pyclass(frozen, module = "cooptraj._native")]
 struct Dataset {
-    inner: graph_build::Dataset,
+    inner: Source,
     config: CoopConfig,
     seed: u64,
     epoch: AtomicU64,
@@ -131,6 +175,29 @@ impl Dataset {
             seed: self.seed,
             epoch: self.epoch.load(Ordering::Relaxed),
         }
+    }
+
+    fn with_source(
+        py: Python<'_>,
+        open: impl FnOnce() -> graph_build::Result<Source> + Send,
+        (mode, seed): (&str, u64),
+        (theta_gt, theta_type, theta_aoi, beta): (Option<f64>, Option<f64>, bool, Option<f64>),
+    ) -> PyResult<Self> {
+        let config = CoopConfig {
+            mode: parse_mode(py, mode)?,
+            theta_gt,
+            theta_type,
+            theta_aoi,
+            beta,
+        };
+        to_py(py, config.validate())?;
+        let inner = to_py(py, py.detach(open))?;
+        Ok(Dataset {
+            inner,
+            config,
+            seed,
+            epoch: AtomicU64::new(0),
+        })
     }
 }
 
@@ -151,21 +218,51 @@ impl Dataset {
         beta: Option<f64>,
     ) -> PyResult<Self> {
         guard(|| {
-            let config = CoopConfig {
-                mode: parse_mode(py, mode)?,
-                theta_gt,
-                theta_type,
-                theta_aoi,
-                beta,
+            Dataset::with_source(
+                py,
+                || graph_build::Dataset::open(&scene_dir, &map_dir).map(Source::Files),
+                (mode, seed),
+                (theta_gt, theta_type, theta_aoi, beta),
+            )
+        })
+    }
+
+    /// A stream of `samples_per_epoch` generated scenes per epoch of `family` (`maps` and
+    /// `cities` for `"real-roads"`), generator seed `generator_seed`.
+    #[staticmethod]
+    #[pyo3(signature = (family, maps, cities, generator_seed, samples_per_epoch, mode, seed, theta_gt, theta_type, theta_aoi, beta))]
+    #[allow(clippy::too_many_arguments)]
+    fn stream(
+        py: Python<'_>,
+        family: &str,
+        maps: Option<PathBuf>,
+        cities: Vec<String>,
+        generator_seed: u64,
+        samples_per_epoch: usize,
+        mode: &str,
+        seed: u64,
+        theta_gt: Option<f64>,
+        theta_type: Option<f64>,
+        theta_aoi: bool,
+        beta: Option<f64>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let family = to_py(py, Family::parse(family))?;
+            let open = || {
+                let stream = match family_maps(family, &maps)? {
+                    Some(dir) => {
+                        SceneStream::real_roads(dir, &cities, generator_seed, samples_per_epoch)
+                    }
+                    None => SceneStream::grid(family, generator_seed, samples_per_epoch),
+                };
+                stream.map(Source::Stream)
             };
-            to_py(py, config.validate())?;
-            let inner = to_py(py, graph_build::Dataset::open(&scene_dir, &map_dir))?;
-            Ok(Dataset {
-                inner,
-                config,
-                seed,
-                epoch: AtomicU64::new(0),
-            })
+            Dataset::with_source(
+                py,
+                open,
+                (mode, seed),
+                (theta_gt, theta_type, theta_aoi, beta),
+            )
         })
     }
 
@@ -173,7 +270,7 @@ impl Dataset {
         self.inner.len()
     }
 
-    /// The epoch that seeds the draws.
+    /// The epoch that seeds the draws (and, for a stream, the scenes).
     #[getter]
     fn epoch(&self) -> u64 {
         self.epoch.load(Ordering::Relaxed)
@@ -185,22 +282,29 @@ impl Dataset {
     }
 
     /// Loads every city map of the map folder now (otherwise each loads on first use). Call it
-    /// before a DataLoader forks its workers: they then share the loaded maps.
+    /// before a DataLoader forks its workers: they then share the loaded maps. (A stream loaded
+    /// its maps when it was made.)
     fn load_maps(&self, py: Python<'_>) -> PyResult<()> {
         guard(|| {
-            let maps = &self.inner.maps;
+            let Source::Files(files) = &self.inner else {
+                return Ok(());
+            };
+            let maps = &files.maps;
             let r = py.detach(|| maps.cities().try_for_each(|c| maps.get(c).map(drop)));
             to_py(py, r)
         })
     }
 
-    /// The scene files, in index order.
+    /// The scene files, in index order (for a stream, the scene names `00000`, `00001`, ...).
     fn scene_paths(&self) -> Vec<String> {
-        self.inner
-            .scenes
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect()
+        match &self.inner {
+            Source::Files(files) => files
+                .scenes
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect(),
+            Source::Stream(s) => (0..s.len()).map(|i| format!("{i:05}")).collect(),
+        }
     }
 
     /// The graph of scene `index` as a dict of arrays, built on this thread with the GIL
@@ -223,7 +327,7 @@ impl Dataset {
         guard(|| {
             let threads = threads_arg(py, threads)?;
             let sampling = self.sampling();
-            let b = py.detach(|| build_batch(&self.inner, &indices, &sampling, threads));
+            let b = py.detach(|| self.inner.batch(&indices, &sampling, threads));
             arrays_to_dict(py, to_py(py, b)?.into_arrays())
         })
     }
@@ -244,16 +348,51 @@ fn collate(py: Python<'_>, samples: Vec<Bound<'_, PyAny>>) -> PyResult<Py<PyDict
     })
 }
 
-/// Writes a synthetic data set (`forecasting/*.csv` + `map_files/`) of the scenario family
-/// `family` (`"default"` or `"leader-event"`) to `out`; returns the number of scenes written.
+/// The map folder a family simulates on: `maps` for real-roads (required), none for the grid
+/// families (which make their own; giving one is an error).
+fn family_maps(family: Family, maps: &Option<PathBuf>) -> graph_build::Result<Option<&Path>> {
+    match (family, maps) {
+        (Family::RealRoads, Some(dir)) => Ok(Some(dir)),
+        (Family::RealRoads, None) => Err(graph_build::Error::InvalidArgument {
+            name: "maps",
+            detail: "the real-roads family needs the Argoverse 1 map folder".into(),
+        }),
+        (_, Some(_)) => Err(graph_build::Error::InvalidArgument {
+            name: "maps",
+            detail: format!("{:?} makes its own map: give no maps", family.name()),
+        }),
+        (_, None) => Ok(None),
+    }
+}
+
+/// Writes a synthetic data set of the scenario family `family` to `out`: `forecasting/*.csv` +
+/// `map_files/` for the grid families (`"default"`, `"leader-event"`), `forecasting/*.csv` on the
+/// maps of `maps` (restricted to `cities` when given) for `"real-roads"`; returns the number of
+/// scenes written.
 #[pyfunction]
-#[pyo3(signature = (out, scenes, seed, family="default"))]
-fn synth(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, family: &str) -> PyResult<usize> {
+#[pyo3(signature = (out, scenes, seed, family="default", maps=None, cities=Vec::new()))]
+fn synth(
+    py: Python<'_>,
+    out: PathBuf,
+    scenes: usize,
+    seed: u64,
+    family: &str,
+    maps: Option<PathBuf>,
+    cities: Vec<String>,
+) -> PyResult<usize> {
     guard(|| {
-        let family = to_py(py, graph_build::synth::Family::parse(family))?;
-        let report =
-            py.detach(|| graph_build::synth::generate(&out, (scenes, seed, family), |_| {}));
-        Ok(to_py(py, report)?.scenes)
+        let family = to_py(py, Family::parse(family))?;
+        let written = py.detach(|| match family_maps(family, &maps)? {
+            Some(dir) => {
+                let roads = RealRoads::open(dir, Some(&cities))?;
+                graph_build::synth::generate_real_roads(&out, &roads, (scenes, seed), |_| {})
+                    .map(|_| scenes)
+            }
+            None => {
+                graph_build::synth::generate(&out, (scenes, seed, family), |_| {}).map(|r| r.scenes)
+            }
+        });
+        to_py(py, written)
     })
 }
 

@@ -32,7 +32,25 @@ pub enum Mode {
     /// Evaluation (the default).
     #[default]
     Eval,
+    /// A documented departure from the paper for training: each sample draws as [`Mode::Train`]
+    /// with probability [`MIXED_PAPER_SHARE`], else takes one of the six Table I configurations
+    /// ([`TABLE_CONFIGS`], uniformly) with evaluation's rules (beta 1, the AOI never drawn by
+    /// theta_gt, its path sent in IV-VI). No theta, beta or theta_AOI may be given.
+    Mixed,
 }
+
+/// The share of [`Mode::Mixed`] samples that take the paper's draws.
+pub const MIXED_PAPER_SHARE: f64 = 0.5;
+
+/// SPEC 7's Table I configurations I-VI as (theta_gt, theta_type, theta_AOI), at beta 1.
+pub const TABLE_CONFIGS: [(f64, f64, bool); 6] = [
+    (0.0, 0.0, false),
+    (1.0, 0.0, false),
+    (1.0, 1.0, false),
+    (0.0, 0.0, true),
+    (1.0, 0.0, true),
+    (1.0, 1.0, true),
+];
 
 /// The cooperative-information settings of a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -77,6 +95,14 @@ impl CoopConfig {
                 detail: "only evaluation uses theta_AOI; in training the AOI is a candidate".into(),
             });
         }
+        let fixed = self.theta_gt.is_some() || self.theta_type.is_some() || self.beta.is_some();
+        if self.mode == Mode::Mixed && (fixed || self.theta_aoi) {
+            return Err(Error::InvalidArgument {
+                name: "mode",
+                detail: "the mixed draws fix their own thetas, beta and theta_AOI: give none"
+                    .into(),
+            });
+        }
         Ok(())
     }
 }
@@ -104,6 +130,24 @@ pub fn rounded_count(theta: f64, n: usize) -> usize {
 /// Fisher-Yates over the candidates in actor order), then one beta per transmitter in actor order.
 pub fn draw(is_candidate: &[bool], config: &CoopConfig, rng: &mut impl Rng) -> Result<CoopDraw> {
     config.validate()?;
+    if config.mode == Mode::Mixed {
+        let config = if rng.random_bool(MIXED_PAPER_SHARE) {
+            CoopConfig {
+                mode: Mode::Train,
+                ..CoopConfig::default()
+            }
+        } else {
+            let (gt, ty, aoi) = TABLE_CONFIGS[rng.random_range(0..TABLE_CONFIGS.len())];
+            CoopConfig {
+                mode: Mode::Eval,
+                theta_gt: Some(gt),
+                theta_type: Some(ty),
+                theta_aoi: aoi,
+                beta: Some(1.0),
+            }
+        };
+        return draw(is_candidate, &config, rng);
+    }
     let train = config.mode == Mode::Train;
     let theta_gt = config
         .theta_gt
@@ -153,6 +197,54 @@ pub fn draw(is_candidate: &[bool], config: &CoopConfig, rng: &mut impl Rng) -> R
 mod tests {
     use super::*;
     use crate::seeding::sample_rng;
+
+    #[test]
+    fn mixed_draws_are_half_paper_half_table_configurations() {
+        let cand = [true, true, true, true, true];
+        let mixed = CoopConfig {
+            mode: Mode::Mixed,
+            ..Default::default()
+        };
+        let (mut paper, mut table, mut aoi_path) = (0, [0usize; 6], 0);
+        let n = 6000;
+        for i in 0..n {
+            let d = draw(&cand, &mixed, &mut sample_rng(3, 0, i)).unwrap();
+            let k = TABLE_CONFIGS.iter().position(|&(gt, ty, _)| {
+                d.theta_gt == gt && d.theta_type == ty && d.beta.iter().all(|&b| b == 1.0)
+            });
+            // The paper's draws have a uniform theta: equal to 0 or 1 with probability 0.
+            match k {
+                Some(k) => {
+                    let aoi = d.kinds[0] == CoopKind::Path;
+                    let k = if aoi { k + 3 * (k < 3) as usize } else { k };
+                    table[k] += 1;
+                    aoi_path += aoi as usize;
+                }
+                None => paper += 1,
+            }
+        }
+        let sd = (0.25 / n as f64).sqrt();
+        assert!(
+            (paper as f64 / n as f64 - MIXED_PAPER_SHARE).abs() < 5.0 * sd,
+            "{paper}"
+        );
+        for (k, &c) in table.iter().enumerate() {
+            assert!(
+                (c as f64 / n as f64 - 0.5 / 6.0).abs() < 0.015,
+                "configuration {k}: {c}"
+            );
+        }
+        assert!(
+            (aoi_path as f64 / n as f64 - 0.25).abs() < 0.02,
+            "{aoi_path}"
+        );
+        let bad = CoopConfig {
+            mode: Mode::Mixed,
+            beta: Some(1.0),
+            ..Default::default()
+        };
+        assert!(draw(&cand, &bad, &mut sample_rng(0, 0, 0)).is_err());
+    }
 
     #[test]
     fn rounding_counts_hand_computed() {

@@ -17,12 +17,16 @@
 //!   across; AGENT 0.154 / 0.042 m; spread of the log 0.59, from the AGENT's quartiles), 0.10 m
 //!   both ways for an actor standing still (0.126 m about the mean, 0.074 m from second
 //!   differences), 0.018 m for the AV's own pose.
-//! - **Stale repeats**: a track repeats its previous reported position exactly; a run starts at
-//!   a step with probability 0.018 for the AGENT (62 runs in 3,381 transitions) and 0.040 for the
-//!   others (866 in 21,415), and goes on into the next step with probability 0.06 (AGENT) and
-//!   0.35 (others), as the measured run lengths give. The AV never repeats.
-//! - **Visibility**: other actors are reported only within [`VISIBILITY_RANGE_M`] of the AV (95 %
-//!   of real reports are within 85 m, 99 % within 110 m).
+//! - **Stale repeats**: a track repeats its previous reported position exactly. They cluster in
+//!   a few tracks (17 of the 69 AGENTs hold all 66 of theirs; 46 % of moving others' tracks have
+//!   one), so a track is prone to them with probability 0.25 (AGENT) or 0.6 (others), and then a
+//!   run starts at a step with probability 0.072 (AGENT) or 0.067 (others): overall rates of
+//!   0.018 (62 runs in 3,381 AGENT transitions) and 0.040 (866 in 21,415). A run goes on into the
+//!   next step with probability 0.06 (AGENT) or 0.35 (others), as the measured run lengths give.
+//!   The AV never repeats.
+//! - **Visibility**: each other actor is reported only within its own range of the AV, drawn
+//!   uniformly from [`VISIBILITY_RANGE_M`] (occlusion and sensor range vary: half the real
+//!   reports are within 33 m, 95 % within 85 m, 99 % within 110 m).
 //! - **Fragments**: a tracker loses and re-acquires actors, so an other actor's visible span is
 //!   cut into tracks of new ids: at each step with probability [`FRAGMENT_P`] the track ends
 //!   and, after 0-2 steps unseen, a new one starts; once per track with probability
@@ -51,12 +55,14 @@ pub const NOISE_SD_STANDING_M: f64 = 0.10;
 pub const NOISE_SD_AV_M: f64 = 0.018;
 /// Sd of the log of a track's noise sd.
 pub const NOISE_SD_LOG_SPREAD: f64 = 0.59;
-/// Probability that a stale-repeat run starts at a step: (AGENT, others).
-pub const STALE_REPEAT_P: (f64, f64) = (0.018, 0.040);
+/// Probability that a track is prone to stale repeats: (AGENT, others).
+pub const STALE_PRONE_P: (f64, f64) = (0.25, 0.6);
+/// Probability that a stale-repeat run starts at a step of a prone track: (AGENT, others).
+pub const STALE_REPEAT_P: (f64, f64) = (0.072, 0.067);
 /// Probability that a stale-repeat run goes on into the next step: (AGENT, others).
 pub const STALE_REPEAT_CONTINUE_P: (f64, f64) = (0.06, 0.35);
-/// Other actors are reported within this distance of the AV, metres.
-pub const VISIBILITY_RANGE_M: f64 = 100.0;
+/// The range of an other actor's visibility radius around the AV, metres (uniform).
+pub const VISIBILITY_RANGE_M: (f64, f64) = (30.0, 110.0);
 /// Probability per step that an other actor's track ends and a new one begins.
 pub const FRAGMENT_P: f64 = 0.03;
 /// Probability that an other actor's track drops out once, keeping its id.
@@ -145,8 +151,9 @@ pub fn report(
         let t = &truth[k];
         let spans: Vec<Vec<bool>> = match kind {
             ObjectType::Others => {
+                let range = rng.random_range(VISIBILITY_RANGE_M.0..VISIBILITY_RANGE_M.1);
                 let visible: Vec<bool> = (0..TOTAL_STEPS)
-                    .map(|s| t.present[s] && dist(t.xy_m[s], av_xy[s]) <= VISIBILITY_RANGE_M)
+                    .map(|s| t.present[s] && dist(t.xy_m[s], av_xy[s]) <= range)
                     .collect();
                 fragments(&visible, rng)
             }
@@ -182,10 +189,15 @@ fn report_track(
         ObjectType::Agent => (NOISE_SD_AGENT_M.0 * spread, NOISE_SD_AGENT_M.1 * spread),
         ObjectType::Others => (NOISE_SD_OTHERS_M.0 * spread, NOISE_SD_OTHERS_M.1 * spread),
     };
-    let (start_p, continue_p) = match kind {
-        ObjectType::Av => (0.0, 0.0),
-        ObjectType::Agent => (STALE_REPEAT_P.0, STALE_REPEAT_CONTINUE_P.0),
-        ObjectType::Others => (STALE_REPEAT_P.1, STALE_REPEAT_CONTINUE_P.1),
+    let (prone_p, start_p, continue_p) = match kind {
+        ObjectType::Av => (0.0, 0.0, 0.0),
+        ObjectType::Agent => (STALE_PRONE_P.0, STALE_REPEAT_P.0, STALE_REPEAT_CONTINUE_P.0),
+        ObjectType::Others => (STALE_PRONE_P.1, STALE_REPEAT_P.1, STALE_REPEAT_CONTINUE_P.1),
+    };
+    let start_p = if rng.random_bool(prone_p) {
+        start_p
+    } else {
+        0.0
     };
     let mut last: Option<[f64; 2]> = None;
     let mut repeating = false;

@@ -10,9 +10,10 @@
 //!   "Speed Concepts", 2009); a few vehicles above 20 m/s;
 //! - curve speed: the lane's `sqrt(a_lat / curvature)` with a_lat = 2.5 m/s²
 //!   ([`super::lane_graph::LATERAL_ACCEL_MS2`]), anticipated at the comfortable deceleration;
-//! - stops before an intersection (the maps carry no signals): no stop (probability 0.45), a
-//!   stop-sign stop of 1-3 s (0.30), or a red-light wait of 5-40 s (0.25; signal cycles of 60-120 s
-//!   hold red for 20-60 s, FHWA "Signal Timing Manual", 2008);
+//! - stops before an intersection (the maps carry no signals): no stop (probability 0.55: a
+//!   priority road or a green light), a stop-sign stop of 1-3 s (0.20), or the rest of a red
+//!   light, 2-30 s (0.25; signal cycles of 60-120 s hold red for 20-60 s, FHWA "Signal Timing
+//!   Manual", 2008, and a vehicle arriving at random waits half of it on average);
 //! - discretionary lane changes: 0.002 per step, 0.03 per step behind a leader slower than the
 //!   desired speed by more than 3 m/s; a change lasts 3-5 s (NHTSA lane-change studies report
 //!   4-6 s on average, Lee et al. 2004);
@@ -673,12 +674,12 @@ fn advance_stop(road: Road, v: &mut Vehicle, dt_s: f64, rng: &mut impl Rng) {
         }
         (Some((d, _)), Stop::Undecided) if d <= STOP_DECISION_M => {
             let u = rng.random::<f64>();
-            v.stop = if u < 0.45 {
+            v.stop = if u < 0.55 {
                 Stop::Through
             } else if u < 0.75 {
                 Stop::Stopping(rng.random_range(1.0..3.0))
             } else {
-                Stop::Stopping(rng.random_range(5.0..40.0))
+                Stop::Stopping(rng.random_range(2.0..30.0))
             };
         }
         (Some((d, _)), Stop::Stopping(t)) if v.v < 0.3 && d < 8.0 => {

@@ -18,10 +18,11 @@
 //! 4. **Warm-up** of 3-10 s (uniform) so that queues form, then the 50 recorded steps over the
 //!    scene's timeline ([`artefacts::timeline`]: 10 Hz, or slower as in a third of the real
 //!    scenes).
-//! 5. **AGENT**, among the moving vehicles present at all 50 steps within 40 m of the centre at
-//!    the present: one that turns in its future (probability 0.35), changes lanes in its future
-//!    (0.15), follows a leader within 30 m at the present (0.25), or any (0.25); a class with no
-//!    member falls through to any.
+//! 5. **AGENT**, among the vehicles (not parked, not standing) present at all 50 steps within
+//!    40 m of the centre at the present: one that turns in its future (probability 0.35), changes
+//!    lanes in its future (0.15), follows a leader within 30 m at the present (0.25), or any
+//!    (0.25). The first three are Argoverse's "interesting" behaviours, so their members must
+//!    also move (at least 5 m over the 50 steps); a class with no member falls through to any.
 //! 6. **AV**: a vehicle present at all 50 steps 5-50 m from the AGENT at the present (else the
 //!    nearest present one).
 //! 7. A draw in which two bodies touch at a recorded step (a corner of the real maps the traffic
@@ -65,6 +66,8 @@ const SPAWN_SPACING_M: f64 = 7.0;
 const WARM_UP_STEPS: (usize, usize) = (30, 100);
 /// The AGENT is within this distance of the centre at the present, metres.
 const AGENT_RADIUS_M: f64 = 40.0;
+/// An "interesting" AGENT moves at least this far between the first and last step, metres.
+const INTERESTING_MOTION_M: f64 = 5.0;
 /// "Follows": the AGENT's leader at most this far ahead at the present, metres.
 const FOLLOW_GAP_M: f64 = 30.0;
 /// Parked actors stand at least this far from every centreline, metres.
@@ -380,7 +383,14 @@ impl CityRoads {
         } else {
             &|_| true
         };
-        let class: Vec<usize> = candidates.iter().copied().filter(|&k| wanted(k)).collect();
+        let moves = |k: usize| {
+            dist(tracks[k].xy_m[0], tracks[k].xy_m[TOTAL_STEPS - 1]) >= INTERESTING_MOTION_M
+        };
+        let class: Vec<usize> = candidates
+            .iter()
+            .copied()
+            .filter(|&k| wanted(k) && moves(k))
+            .collect();
         let pool = if class.is_empty() {
             &candidates
         } else {

@@ -31,6 +31,23 @@ class Dataset:
         actor) and theta 0, beta 1 in evaluation. A transmitted path keeps at most its first 256
         points (512 m). Scene CSV ``X``/``Y`` and map node ``x``/``y`` must have an absolute value
         of at most 1e7 m; a larger one is an error naming the file and line."""
+    @staticmethod
+    def stream(
+        family: str,
+        maps: Optional[str],
+        cities: List[str],
+        generator_seed: int,
+        samples_per_epoch: int,
+        mode: str,
+        seed: int,
+        theta_gt: Optional[float],
+        theta_type: Optional[float],
+        theta_aoi: bool,
+        beta: Optional[float],
+    ) -> "Dataset":
+        """A fresh generated scene per sample (``cooptraj.SyntheticStream`` wraps it): sample
+        ``i`` of epoch ``e`` is scene ``i`` of the generator's data set of seed
+        ``mix(generator_seed, e)``; ``maps`` (and ``cities``) for ``"real-roads"`` only."""
     def __len__(self) -> int: ...
     def load_maps(self) -> None: ...
     def scene_paths(self) -> List[str]: ...
@@ -51,10 +68,19 @@ def gemm_gflops(m: int, n: int, k: int, runs: int) -> float:
     """faer's GEMM rate, GFLOP/s, for ``[m, k] x [k, n]`` on one thread."""
 
 def collate(samples: Sequence[Dict[str, Any]]) -> Dict[str, Any]: ...
-def synth(out: str, scenes: int, seed: int, family: str = "default") -> int:
-    """Writes ``scenes`` synthetic scenes of ``seed`` and the scenario ``family`` (``"default"``
-    or ``"leader-event"``; another name raises ``ArgumentError``) (``forecasting/*.csv`` +
-    ``map_files/``) into ``out``, in place (not atomic as a whole); returns the number written."""
+def synth(
+    out: str,
+    scenes: int,
+    seed: int,
+    family: str = "default",
+    maps: Optional[str] = None,
+    cities: List[str] = ...,
+) -> int:
+    """Writes ``scenes`` synthetic scenes of ``seed`` and the scenario ``family`` (``"default"``,
+    ``"leader-event"`` or ``"real-roads"``; another name raises ``ArgumentError``) into ``out``,
+    in place (not atomic as a whole): ``forecasting/*.csv`` + ``map_files/`` for the grid
+    families, ``forecasting/*.csv`` on the Argoverse 1 maps of ``maps`` (only ``cities`` when
+    given) for ``"real-roads"``; returns the number written."""
 
 def leader_events(scenes: int, seed: int) -> Dict[str, List[Any]]:
     """The events of leader-event scenes ``0..scenes`` of generator ``seed`` (the scenes of

@@ -33,6 +33,8 @@ COLUMNS = [
     "MR@1",
 ]
 CONFIGS = ["I", "II", "III", "IV", "V", "VI"]
+#: The training-free rows that follow the model rows (tests/evaluate/test_baselines.py).
+TRAINING_FREE = ["const-velocity", "lane-follower"]
 #: (theta_gt, theta_type, theta_aoi) of SPEC 7.
 SETTINGS = {"I": (0.0, 0.0, False), "VI": (1.0, 1.0, True)}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -71,7 +73,8 @@ def test_table_has_the_exact_columns_and_rows(table_run: Path) -> None:
     text = (table_run / "table.csv").read_text()
     assert text.splitlines()[0].split(",") == COLUMNS
     rows = _read_csv(table_run / "table.csv")
-    assert [r["config"] for r in rows] == ["Baseline", *CONFIGS]
+    assert [r["config"] for r in rows] == ["Baseline", *CONFIGS, *TRAINING_FREE]
+    rows = rows[:-2]  # the model rows (constant velocity has no K = 6 cells)
     for r in rows:
         for col in COLUMNS[1:]:
             assert math.isfinite(float(r[col])), (r["config"], col)
@@ -82,7 +85,8 @@ def test_table_has_the_exact_columns_and_rows(table_run: Path) -> None:
     assert rows[0] == {**rows[1], "config": "Baseline"}
     md = (table_run / "table.md").read_text()
     md_rows = [line for line in md.splitlines() if line.startswith("| ")]
-    assert len(md_rows) == 8 and "5 of 5 scenes evaluated" in md  # header + 7 configurations
+    # header + 7 configurations + 2 training-free rows
+    assert len(md_rows) == 10 and "5 of 5 scenes evaluated" in md
     assert not list(table_run.glob("sweep_*")), "--no-sweeps wrote a sweep file"
 
 
@@ -92,14 +96,16 @@ def test_per_scene_rows_average_to_the_table(table_run: Path) -> None:
     assert len(per_scene) == 5 and len({r["scene"] for r in per_scene}) == 5
     expected = ["scene"] + [
         f"{c} {m}"
-        for c in ["Baseline", *CONFIGS]
+        for c in ["Baseline", *CONFIGS, "lane-follower"]
         for m in ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
     ]
+    # Constant velocity reports K = 1 only; it comes before the lane follower's four.
+    expected[-4:-4] = ["const-velocity minFDE@1", "const-velocity minADE@1"]
     assert list(per_scene[0].keys()) == expected
-    for c in ["Baseline", *CONFIGS]:
-        for m in ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1"):
-            mean = float(np.mean([float(r[f"{c} {m}"]) for r in per_scene]))
-            assert mean == pytest.approx(float(table[c][m]), rel=1e-6, abs=2e-6), (c, m)
+    for column in expected[1:]:
+        c, m = column.split(" ")
+        mean = float(np.mean([float(r[column]) for r in per_scene]))
+        assert mean == pytest.approx(float(table[c][m]), rel=1e-6, abs=2e-6), (c, m)
 
 
 def _brute_force(ckpt: Path, theta_gt: float, theta_type: float, theta_aoi: bool) -> dict:
@@ -185,7 +191,7 @@ def test_sweeps_cover_the_spec_grids(ckpt: Path, tmp_path: Path) -> None:
         assert math.isfinite(float(r["minFDE@6"])) and math.isfinite(float(r["minADE@6"]))
     # The sweeps pass through table settings: theta_gt 0 is config I, beta 1 is config IV.
     table = {r["config"]: r for r in _read_csv(tmp_path / "table.csv")}
-    assert [r["config"] for r in table.values()] == CONFIGS
+    assert [r["config"] for r in table.values()] == [*CONFIGS, *TRAINING_FREE]
     assert theta[0]["minFDE@6"] == table["I"]["minFDE@6"]
     assert next(r for r in beta if r["beta"] == "1.0")["minFDE@6"] == table["IV"]["minFDE@6"]
     assert "2 of 2 scenes evaluated" in (tmp_path / "table.md").read_text()
@@ -239,8 +245,8 @@ def test_synthetic_scenes(
     args = [str(ckpt), "--synthetic", "3", "--generator-seed", "1", "--threads", "1"]
     assert main([*args, "--out", str(out), "--no-sweeps", "--plot-scenes", "1"]) == 0
     rows = _read_csv(out / "table.csv")
-    assert [r["config"] for r in rows] == CONFIGS
-    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:])
+    assert [r["config"] for r in rows] == [*CONFIGS, *TRAINING_FREE]
+    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:] if r[c] != "")
     assert len(list(out.glob("scene_*.png"))) == 1
     printed = capsys.readouterr().out
     assert "VI " in printed and "of 3 scenes evaluated" in printed
@@ -258,7 +264,7 @@ def test_leader_event_family_is_evaluated_and_recorded(
     assert info["family"] == "leader-event" and info["synthetic"] == 2
     assert [p.name for p in (tmp_path / "cache").iterdir()][0].endswith("-seed4-leader-event")
     rows = _read_csv(out / "table.csv")
-    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:])
+    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:] if r[c] != "")
 
 
 def test_device_cuda_without_cuda_exits_1_naming_it(
@@ -289,7 +295,7 @@ def test_the_shipped_leader_event_model_reproduces_the_pathway_finding(
     with open(REPO / "docs" / "results.csv", newline="") as f:
         assert next(csv.reader(f)) == COLUMNS
     rows = {r["config"]: r for r in _read_csv(out / "table.csv")}
-    assert list(rows) == CONFIGS
+    assert list(rows) == [*CONFIGS, *TRAINING_FREE]
     for k, gain in (("6", 0.10), ("1", 0.20)):
         i, iii = float(rows["I"][f"minFDE@{k}"]), float(rows["III"][f"minFDE@{k}"])
         assert iii < (1.0 - gain) * i, (k, i, iii)
@@ -350,7 +356,11 @@ def test_run_6s_table_comes_from_its_committed_checkpoints(
     got = _read_csv(out / "per_scene.csv")
     want = {r["scene"]: r for r in _read_csv(folder / "per_scene.csv")}
     assert len(got) == 40 and len(want) == 1000
+    # The committed file predates the training-free columns, which come last.
+    committed = list(next(iter(want.values())))
+    assert list(got[0])[: len(committed)] == committed
+    assert {c.split(" ")[0] for c in list(got[0])[len(committed) :]} == set(TRAINING_FREE)
     for row in got:
-        for column, value in row.items():
-            if column != "scene":
-                assert float(value) == pytest.approx(float(want[row["scene"]][column]), abs=1e-5)
+        for column in committed[1:]:
+            value = float(row[column])
+            assert value == pytest.approx(float(want[row["scene"]][column]), abs=1e-5)

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Mapping
 
-from .datasets import ArgoverseDataset, BatchLoader, SyntheticDataset, collate, collate_torch
+from .datasets import (
+    ArgoverseDataset,
+    BatchLoader,
+    SyntheticDataset,
+    SyntheticStream,
+    collate,
+    collate_torch,
+)
 from .synth_cache import SYNTH_FORMAT_VERSION as SYNTH_FORMAT_VERSION  # not in __all__, as before
 from .synth_cache import synth_cache_folder
 from .tensors import to_torch
@@ -22,6 +29,7 @@ __all__ = [
     "ArgoverseDataset",
     "BatchLoader",
     "SyntheticDataset",
+    "SyntheticStream",
     "collate",
     "collate_torch",
     "synth_cache_folder",

@@ -20,6 +20,7 @@ __all__ = [
     "ArgoverseDataset",
     "BatchLoader",
     "SyntheticDataset",
+    "SyntheticStream",
     "collate",
     "collate_torch",
 ]
@@ -257,10 +258,11 @@ class SyntheticDataset(ArgoverseDataset):
     """The synthetic twin: scenes from the generator (``cooptraj synth``).
 
     With ``root`` holding a generated data set (``root/forecasting/*.csv`` and
-    ``root/map_files/``) it reads that. Without ``root`` it generates ``scenes`` scenes of the
-    scenario ``family`` (``"default"``, or ``"leader-event"``: every AGENT behind a leader whose
-    future holds one event; README, ``cooptraj synth``) with ``generator_seed`` on first use into
-    a cache folder keyed by those three, the generator format and the cooptraj version
+    ``root/map_files/``, or ``maps`` for real-roads) it reads that. Without ``root`` it generates
+    ``scenes`` scenes of the scenario ``family`` (``"default"``; ``"leader-event"``: every AGENT
+    behind a leader whose future holds one event; ``"real-roads"``: traffic on the real city maps
+    of ``maps``, an Argoverse 1 map folder; README, ``cooptraj synth``) with ``generator_seed`` on
+    first use into a cache folder keyed by those, the generator format and the cooptraj version
     (:func:`synth_cache_folder`), under ``$COOPTRAJ_CACHE`` or else a per-user folder in the temp
     folder. Generation writes a temporary folder and renames it into place when complete, so an
     interrupted run is never taken for a data set and concurrent processes agree on one folder.
@@ -278,17 +280,98 @@ class SyntheticDataset(ArgoverseDataset):
         scenes: int = 100,
         generator_seed: int = 0,
         family: str = "default",
+        maps: Optional[PathLike] = None,
         **kwargs: Any,
     ) -> None:
         if root is None:
-            root = _generate_cached(int(scenes), int(generator_seed), family)
+            root = _generate_cached(int(scenes), int(generator_seed), family, maps)
         root = Path(root)
-        super().__init__(root / "forecasting", root / "map_files", **kwargs)
+        map_dir = root / "map_files" if maps is None else Path(maps)
+        super().__init__(root / "forecasting", map_dir, **kwargs)
 
     @property
     def root(self) -> Path:
-        """The data set folder (holding ``forecasting/`` and ``map_files/``)."""
+        """The data set folder (holding ``forecasting/``, and ``map_files/`` for a grid family)."""
         return Path(self._args["root"]).parent
+
+    @property
+    def map_dir(self) -> Path:
+        """The map folder the scenes go with."""
+        return Path(self._args["map_dir"])
+
+
+class SyntheticStream(ArgoverseDataset):
+    """A fresh generated scene for every sample, built in Rust with no file in between: sample
+    ``i`` of epoch ``e`` is scene ``i`` of the generator's data set of seed
+    ``mix(generator_seed, e)`` (a SplitMix64 hash, ``graph_build::seeding::mix``), so every epoch
+    brings ``samples_per_epoch`` scenes never seen before, and a sample depends only on the
+    generator seed, the sampling seed, the epoch and the index (bit-identical for any worker
+    count, and on resumption). Its cooperative draws are those the scene's file would get.
+
+    ``family`` is ``"real-roads"`` (with ``maps``, an Argoverse 1 map folder, and optionally
+    ``cities``) or a grid family (``"default"``, ``"leader-event"``, on the road network of
+    ``generator_seed``). The other keyword arguments are those of :class:`ArgoverseDataset`.
+    """
+
+    def __init__(
+        self,
+        *,
+        family: str = "real-roads",
+        maps: Optional[PathLike] = None,
+        cities: Sequence[str] = (),
+        generator_seed: int = 0,
+        samples_per_epoch: int = 10_000,
+        mode: str = "train",
+        seed: int = 0,
+        theta_gt: Optional[float] = None,
+        theta_type: Optional[float] = None,
+        theta_aoi: bool = False,
+        beta: Optional[float] = None,
+    ) -> None:
+        if int(samples_per_epoch) < 1:
+            raise ValueError(f"samples_per_epoch must be >= 1, got {samples_per_epoch}")
+        self._args = dict(
+            family=family,
+            maps=None if maps is None else os.fspath(maps),
+            cities=[str(c) for c in cities],
+            generator_seed=int(generator_seed),
+            samples_per_epoch=int(samples_per_epoch),
+            mode=mode,
+            seed=int(seed),
+            theta_gt=theta_gt,
+            theta_type=theta_type,
+            theta_aoi=bool(theta_aoi),
+            beta=beta,
+        )
+        self._native = self._open(0)
+
+    def _open(self, epoch: int) -> _native.Dataset:
+        a = self._args
+        native = _native.Dataset.stream(
+            a["family"],
+            a["maps"],
+            a["cities"],
+            a["generator_seed"],
+            a["samples_per_epoch"],
+            a["mode"],
+            a["seed"],
+            a["theta_gt"],
+            a["theta_type"],
+            a["theta_aoi"],
+            a["beta"],
+        )
+        native.epoch = epoch
+        return native
+
+    def __repr__(self) -> str:
+        a = self._args
+        return (
+            f"SyntheticStream(family={a['family']!r}, maps={a['maps']!r}, "
+            f"generator_seed={a['generator_seed']}, samples_per_epoch={a['samples_per_epoch']}, "
+            f"mode={a['mode']!r}, seed={a['seed']}, theta_gt={a['theta_gt']}, "
+            f"theta_type={a['theta_type']}, theta_aoi={a['theta_aoi']}, beta={a['beta']}), "
+            f"epoch {self.epoch}"
+        )
 
 
 def collate(samples: Sequence[Mapping[str, Any]]) -> Sample:

@@ -1,11 +1,13 @@
 """The cache of generated data sets behind :class:`~cooptraj.SyntheticDataset`: one folder per
-(scenes, generator seed, scenario family, generator format, cooptraj version), generated into a
+(scenes, generator seed, scenario family, map folder for real-roads, generator format, cooptraj
+version), generated into a
 temporary folder and renamed into place when complete (a marker file written last), so that no
 reader ever sees a partial data set; temporary folders of dead generators on this host are
 removed."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -19,7 +21,7 @@ from typing import Any, Dict, Mapping, Optional, Union
 from .. import _native
 from ..errors import DataIOError
 
-__all__ = ["FAMILIES", "SYNTH_FORMAT_VERSION", "synth_cache_folder"]
+__all__ = ["FAMILIES", "REAL_ROADS", "SYNTH_FORMAT_VERSION", "synth_cache_folder"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -33,10 +35,26 @@ _TMP_INFIX = ".tmp-"
 
 
 #: The generator's scenario families (``cooptraj synth --family``).
-FAMILIES = ("default", "leader-event")
+FAMILIES = ("default", "leader-event", "real-roads")
+#: The family simulated on a map folder of real city maps (``maps=``).
+REAL_ROADS = "real-roads"
 
 
-def _synth_key(scenes: int, generator_seed: int, family: str = "default") -> Dict[str, Any]:
+def _maps_key(maps: Optional[PathLike]) -> Optional[Dict[str, Any]]:
+    """The map folder of a real-roads set as it enters the key: its absolute path and its map
+    files' names and sizes (another folder, or an edited map, is another data set)."""
+    if maps is None:
+        return None
+    folder = Path(maps).resolve()
+    if not folder.is_dir():
+        raise DataIOError(f"maps {maps}: no such folder")
+    files = sorted((p.name, p.stat().st_size) for p in folder.glob("*_vector_map.xml"))
+    return {"folder": os.fspath(folder), "files": files}
+
+
+def _synth_key(
+    scenes: int, generator_seed: int, family: str = "default", maps: Optional[PathLike] = None
+) -> Dict[str, Any]:
     key: Dict[str, Any] = {
         "format": SYNTH_FORMAT_VERSION,
         "cooptraj": _native.__version__,
@@ -45,6 +63,8 @@ def _synth_key(scenes: int, generator_seed: int, family: str = "default") -> Dic
     }
     if family != "default":  # the default family's key (and folder) is the one before families
         key["family"] = family
+    if family == REAL_ROADS:
+        key["maps"] = _maps_key(maps)
     return key
 
 
@@ -79,23 +99,36 @@ def synth_cache_folder(
     cache: Optional[PathLike] = None,
     *,
     family: str = "default",
+    maps: Optional[PathLike] = None,
 ) -> Path:
     """The folder :class:`SyntheticDataset` generates ``scenes`` scenes of ``generator_seed``
     and ``family`` into: ``cooptraj-synth-v<format>-<cooptraj version>-scenes<N>-seed<S>`` (and
-    ``-<family>`` for a family other than ``"default"``) under ``cache`` (default
-    ``$COOPTRAJ_CACHE``, else a per-user folder in the temp folder)."""
-    _check_family(family)
-    k = _synth_key(int(scenes), int(generator_seed), family)
+    ``-<family>`` for a family other than ``"default"``, then for real-roads ``-<12 hex digits>``
+    of the map folder's key) under ``cache`` (default ``$COOPTRAJ_CACHE``, else a per-user folder
+    in the temp folder). ``maps`` (the map folder) is required for real-roads and refused
+    otherwise."""
+    _check_family(family, maps)
+    k = _synth_key(int(scenes), int(generator_seed), family, maps)
     root = Path(cache) if cache is not None else _default_cache()
     tail = "" if family == "default" else f"-{family}"
+    if family == REAL_ROADS:
+        digest = hashlib.sha256(json.dumps(k["maps"], sort_keys=True).encode()).hexdigest()
+        tail += f"-{digest[:12]}"
     return root / (
         f"{_SYNTH_PREFIX}v{k['format']}-{k['cooptraj']}-scenes{k['scenes']}-seed{k['seed']}{tail}"
     )
 
 
-def _check_family(family: str) -> None:
+def _check_family(family: str, maps: Optional[PathLike] = None) -> None:
     if family not in FAMILIES:
         raise ValueError(f"family must be one of {FAMILIES}, not {family!r}")
+    if family == REAL_ROADS and maps is None:
+        raise ValueError(
+            "family 'real-roads' simulates traffic on real city maps: give maps=DIR, an "
+            "Argoverse 1 map folder such as ../shared/data/argoverse1/map_files"
+        )
+    if family != REAL_ROADS and maps is not None:
+        raise ValueError(f"family {family!r} makes its own map: give no maps")
 
 
 def _is_complete(folder: Path, key: Mapping[str, Any]) -> bool:
@@ -134,12 +167,14 @@ def _remove_dead_temps(cache: Path) -> None:
             pass
 
 
-def _generate_cached(scenes: int, generator_seed: int, family: str = "default") -> Path:
+def _generate_cached(
+    scenes: int, generator_seed: int, family: str = "default", maps: Optional[PathLike] = None
+) -> Path:
     """Generates into a temporary folder next to the target and renames it into place when
     complete, so that no reader ever sees a partial data set. When another process wins the
     race, its folder is used and this one's is discarded."""
-    final = synth_cache_folder(scenes, generator_seed, family=family)
-    key = _synth_key(scenes, generator_seed, family)
+    final = synth_cache_folder(scenes, generator_seed, family=family, maps=maps)
+    key = _synth_key(scenes, generator_seed, family, maps)
     if _is_complete(final, key):
         return final
     cache = final.parent
@@ -159,7 +194,8 @@ def _generate_cached(scenes: int, generator_seed: int, family: str = "default") 
         tempfile.mkdtemp(prefix=f".{final.name}{_TMP_INFIX}{_host()}-{os.getpid()}-", dir=cache)
     )
     try:
-        written = _native.synth(os.fspath(tmp), scenes, generator_seed, family)
+        map_dir = None if maps is None else os.fspath(maps)
+        written = _native.synth(os.fspath(tmp), scenes, generator_seed, family, map_dir)
         if written != scenes:
             raise DataIOError(f"{tmp}: the generator wrote {written} of {scenes} scenes")
         (tmp / _SYNTH_MARKER).write_text(json.dumps(key))

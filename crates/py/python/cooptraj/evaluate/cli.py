@@ -9,6 +9,14 @@ fraction), ``table.md``, ``per_scene.csv`` (each counted scene's AOI errors unde
 configuration, for analyses of subsets of scenes; :mod:`cooptraj.evaluate.tables`),
 ``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and ``scene_<name>.png``,
 each written atomically.
+
+Beside Table I, two predictors that need no weights (:mod:`cooptraj.evaluate.baselines`):
+constant velocity (``const-velocity``, K = 1) and a lane follower (``lane-follower``, K = 6 and
+K = 1), run once per scene on configuration I data. Their rows follow the model rows in the
+printed table, ``table.csv`` and ``table.md``, their errors are the last columns of
+``per_scene.csv``, and ``baselines.md`` / ``baselines.csv`` give every configuration's paired
+minFDE gap against them (minFDE@6 against the lane follower, minFDE@1 against both, with 95 %
+intervals), also printed. ``--no-training-free`` leaves them out.
 """
 
 from __future__ import annotations
@@ -32,7 +40,16 @@ from .configs import (
     EvalConfig,
     config_by_name,
 )
-from .tables import format_table, per_scene_csv, table_csv, table_markdown
+from .tables import (
+    baseline_gaps,
+    format_gaps,
+    format_table,
+    gaps_csv,
+    gaps_markdown,
+    per_scene_csv,
+    table_csv,
+    table_markdown,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..nn.model import CoopTrajNet
@@ -50,7 +67,12 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("model", type=Path, help="checkpoint file or export folder")
     p.add_argument("--baseline", type=Path, help="the Baseline model (checkpoint or export)")
     p.add_argument("--data", type=Path, help="folder of Argoverse forecasting CSVs")
-    p.add_argument("--maps", type=Path, help="folder of Argoverse vector map XMLs")
+    p.add_argument(
+        "--maps",
+        type=Path,
+        help="folder of Argoverse vector map XMLs (of --data, or the real maps of --synthetic N "
+        "--family real-roads)",
+    )
     p.add_argument("--synthetic", type=int, metavar="N", help="evaluate N synthetic scenes")
     p.add_argument("--generator-seed", type=int, default=0, metavar="S")
     p.add_argument(
@@ -79,6 +101,11 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     )
     p.add_argument("--no-sweeps", action="store_true", help="skip the theta and beta sweeps")
     p.add_argument(
+        "--no-training-free",
+        action="store_true",
+        help="leave out the constant-velocity and lane-follower rows, columns and baselines.*",
+    )
+    p.add_argument(
         "--plot-scenes",
         type=int,
         default=3,
@@ -96,6 +123,12 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
         p.error("give either --data DIR --maps DIR or --synthetic N")
     if args.data is not None and args.maps is None:
         p.error("--data needs --maps")
+    if args.synthetic is not None and (args.family == "real-roads") != (args.maps is not None):
+        p.error(
+            "--family real-roads simulates on real maps: give --maps DIR"
+            if args.family == "real-roads"
+            else f"--maps is for --data or --family real-roads; {args.family!r} makes its own map"
+        )
     for name in ("batch_size", "synthetic", "max_scenes"):
         v = getattr(args, name)
         if v is not None and v < 1:
@@ -131,7 +164,11 @@ def _load(path: Path) -> "CoopTrajNet":
 
 
 def _eval_json(
-    args: argparse.Namespace, configs: Sequence[EvalConfig], scenes: int, counted: int
+    args: argparse.Namespace,
+    configs: Sequence[EvalConfig],
+    scenes: int,
+    counted: int,
+    training_free: Sequence[EvalConfig] = (),
 ) -> str:
     """What was evaluated (no timestamps, so equal inputs give equal files)."""
 
@@ -161,6 +198,7 @@ def _eval_json(
             }
             for c in configs
         },
+        "training_free": [c.name for c in training_free],
     }
     return json.dumps(info, indent=2) + "\n"
 
@@ -197,7 +235,7 @@ def _run_loaded(
     """Evaluates the loaded ``models``: the table, the sweeps, the scene plots."""
     from tqdm import tqdm
 
-    from .runs import batches_of, evaluate_config
+    from .runs import TrainingFreeRun, batches_of, evaluate_config, evaluate_training_free
     from .scene_plot import aoi_best_prediction, plot_scene
     from .sweeps import (
         run_beta_sweep,
@@ -217,7 +255,8 @@ def _run_loaded(
     n_batches = len(batches_of(indices, args.batch_size))
     cache: Dict[Tuple[str, tuple], "ConfigResult"] = {}
 
-    with tqdm(total=len(distinct) * n_batches, unit="batch", desc="evaluate") as bar:
+    total = (len(distinct) + (0 if args.no_training_free else 1)) * n_batches
+    with tqdm(total=total, unit="batch", desc="evaluate") as bar:
 
         def evaluate(c: EvalConfig, who: str = "model") -> "ConfigResult":
             key = (who, c.data_key)
@@ -241,15 +280,30 @@ def _run_loaded(
         if counted == 0:
             where = args.data if args.data is not None else f"{args.synthetic} synthetic scenes"
             raise ValueError(f"{where}: no scene has an AOI with all 30 future steps observed")
-        rows = [(c, r.metrics()) for c, r in results]
+        free = TrainingFreeRun([], {})
+        if not args.no_training_free:
+            bar.set_postfix_str("training-free")
+            free = evaluate_training_free(
+                source, seed=args.seed, batch_size=args.batch_size, threads=threads, progress=bar
+            )
+        free_rows = [(c, r.metrics()) for c, r in free.results]
+        rows = [(c, r.metrics()) for c, r in results] + free_rows
+        gaps = baseline_gaps(results, free.results) if free.results else []
         out: Path = args.out
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "table.csv", table_csv(rows))
         write_text_atomic(out / "table.md", table_markdown(rows, len(indices), counted))
-        write_text_atomic(out / "per_scene.csv", per_scene_csv(results))
+        write_text_atomic(out / "per_scene.csv", per_scene_csv([*results, *free.results]))
+        free_configs = [c for c, _ in free.results]
         write_text_atomic(
-            out / "eval.json", _eval_json(args, [c for c, _ in results], len(indices), counted)
+            out / "eval.json",
+            _eval_json(args, [c for c, _ in results], len(indices), counted, free_configs),
         )
+        if gaps:
+            write_text_atomic(
+                out / "baselines.md", gaps_markdown(gaps, free_rows, counted, free.lane_kinds)
+            )
+            write_text_atomic(out / "baselines.csv", gaps_csv(gaps))
 
         if not args.no_sweeps:
             write_theta_sweep(out, run_theta_sweep(evaluate))
@@ -269,6 +323,10 @@ def _run_loaded(
             plotted.append(name)
 
     print(format_table(rows))
+    if gaps:
+        print()
+        print("Paired minFDE gaps against the training-free predictors (mean ± 95 % half width):")
+        print(format_gaps(gaps))
     print(
         f"{counted} of {len(indices)} scenes evaluated (AOIs with a complete future); "
         f"outputs in {out}" + (f"; scene plots: {', '.join(plotted)}" if plotted else "")

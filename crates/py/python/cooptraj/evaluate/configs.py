@@ -9,16 +9,20 @@ from pathlib import Path
 from typing import List, Optional, Tuple
 
 from ..data import ArgoverseDataset, SyntheticDataset
+from ..data.synth_cache import REAL_ROADS
 from ..data.table_draws import TABLE_DRAWS
 
 __all__ = [
     "BETA_SWEEP",
+    "CONST_VELOCITY_CONFIG",
+    "LANE_FOLLOWER_CONFIG",
     "METRIC_COLUMNS",
     "DataSource",
     "EvalConfig",
     "TABLE_CONFIGS",
     "THETA_GT_SWEEP",
     "THETA_TYPE_SWEEP",
+    "TRAINING_FREE_CONFIGS",
     "beta_sweep_configs",
     "config_by_name",
     "theta_sweep_configs",
@@ -43,7 +47,9 @@ class EvalConfig:
     cooperative), ``theta_type`` (fraction of those sending trajectories rather than paths),
     ``theta_aoi`` (whether the AOI sends its path) and ``beta`` (the re-timing factor of every
     cooperative actor). ``baseline`` marks the Baseline row: the baseline model on config I
-    data."""
+    data. ``training_free`` marks a row of a predictor without weights
+    (:mod:`cooptraj.evaluate.baselines`, on config I data); ``ks`` are the K whose metrics the
+    row reports (the other K's cells are "–" in the printed table, empty in ``table.csv``)."""
 
     name: str
     theta_gt: float
@@ -51,6 +57,8 @@ class EvalConfig:
     theta_aoi: bool
     beta: float = 1.0
     baseline: bool = False
+    training_free: bool = False
+    ks: Tuple[int, ...] = (6, 1)
 
     @property
     def data_key(self) -> Tuple[float, float, bool, float]:
@@ -64,6 +72,11 @@ TABLE_CONFIGS: Tuple[EvalConfig, ...] = tuple(
     for name, (theta_gt, theta_type, theta_aoi) in TABLE_DRAWS.items()
 )
 BASELINE_CONFIG = EvalConfig("Baseline", 0.0, 0.0, False, baseline=True)
+#: The training-free rows (:mod:`cooptraj.evaluate.baselines`): constant velocity, one mode
+#: (K = 1 only), and the lane follower (K = 6 and K = 1).
+CONST_VELOCITY_CONFIG = EvalConfig("const-velocity", 0.0, 0.0, False, training_free=True, ks=(1,))
+LANE_FOLLOWER_CONFIG = EvalConfig("lane-follower", 0.0, 0.0, False, training_free=True)
+TRAINING_FREE_CONFIGS: Tuple[EvalConfig, ...] = (CONST_VELOCITY_CONFIG, LANE_FOLLOWER_CONFIG)
 
 #: Fig. 3: theta_gt 0, 0.1, ..., 1 (i / 10 is the nearest double to each literal) for theta_type
 #: 0 and 1, theta_AOI no, beta 1.
@@ -101,7 +114,8 @@ def beta_sweep_configs() -> List[EvalConfig]:
 class DataSource:
     """Where the scenes come from: Argoverse-format ``data`` + ``maps`` folders, or
     ``synthetic`` scenes of the generator with ``generator_seed`` and scenario ``family``
-    (``"default"`` or ``"leader-event"``). ``max_scenes`` keeps the
+    (``"default"``, ``"leader-event"``, or ``"real-roads"`` on the real maps of ``maps``).
+    ``max_scenes`` keeps the
     first scenes (in the dataset's index order, i.e. sorted file names)."""
 
     data: Optional[Path] = None
@@ -113,10 +127,12 @@ class DataSource:
 
     def check(self) -> None:
         """Raises ``FileNotFoundError`` naming the first input folder that does not exist."""
-        if self.synthetic is None:
-            for folder in (self.data, self.maps):
-                if folder is None or not Path(folder).is_dir():
-                    raise FileNotFoundError(f"{folder}: no such data folder")
+        folders = (self.data, self.maps) if self.synthetic is None else ()
+        if self.synthetic is not None and self.family == REAL_ROADS:
+            folders = (self.maps,)
+        for folder in folders:
+            if folder is None or not Path(folder).is_dir():
+                raise FileNotFoundError(f"{folder}: no such data folder")
 
     def dataset(self, config: EvalConfig, seed: int) -> ArgoverseDataset:
         """The scenes in eval mode under ``config``; the draws depend on (``seed``, epoch 0,
@@ -134,6 +150,7 @@ class DataSource:
                 scenes=self.synthetic,
                 generator_seed=self.generator_seed,
                 family=self.family,
+                maps=self.maps if self.family == REAL_ROADS else None,
                 **kwargs,
             )
         assert self.data is not None and self.maps is not None

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from .. import _native
-from ..data.synth_cache import FAMILIES
+from ..data.synth_cache import FAMILIES, REAL_ROADS
 from ..errors import ArgumentError, CooptrajError
 from ..nn.config import PRESETS, ModelConfig, config_from_preset
 from .checkpoint import CheckpointError, checkpoint_model_config, load_checkpoint
@@ -49,6 +49,7 @@ DEFAULTS: Dict[str, Any] = dict(
     data=None,
     maps=None,
     synthetic=None,
+    synthetic_stream=None,
     generator_seed=0,
     family="default",
     train_beta=None,  # None: the paper's augmentation, U[0, 2) per cooperative actor
@@ -81,7 +82,7 @@ _FIXED = (
 )
 #: Argument groups taken as a whole: from the command line if any of them is given there.
 _GROUPS = (
-    ("data", "maps", "synthetic", "generator_seed", "family"),
+    ("data", "maps", "synthetic", "synthetic_stream", "generator_seed", "family"),
     (
         "val_data",
         "val_maps",
@@ -130,13 +131,26 @@ def _parser() -> argparse.ArgumentParser:
     )
     d = p.add_argument_group("data")
     d.add_argument("--data", metavar="DIR", help="folder of Argoverse scene CSVs")
-    d.add_argument("--maps", metavar="DIR", help="folder of the vector map XMLs")
+    d.add_argument(
+        "--maps",
+        metavar="DIR",
+        help="folder of the vector map XMLs (of --data, or the real maps --family real-roads "
+        "simulates on)",
+    )
     d.add_argument("--synthetic", type=int, metavar="N", help="N generated scenes instead")
+    d.add_argument(
+        "--synthetic-stream",
+        type=int,
+        metavar="N",
+        help="a fresh generated scene for every sample, N per epoch, seeded by (--generator-seed, "
+        "epoch, index), built in the loader with no disk cache (README, 'Training on real roads')",
+    )
     d.add_argument("--generator-seed", type=int, metavar="S", help="seed of --synthetic")
     d.add_argument(
         "--family",
         choices=FAMILIES,
-        help="scenario family of --synthetic (default 'default'; README, 'cooptraj synth')",
+        help="scenario family of --synthetic or --synthetic-stream (default 'default'; "
+        "'real-roads' needs --maps; README, 'cooptraj synth')",
     )
     d.add_argument(
         "--train-beta",
@@ -148,9 +162,11 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument(
         "--train-draws",
         metavar="DRAWS",
-        help="cooperative draws in training: 'paper' (default, random theta per sample), a "
-        "Table I configuration I..VI, or G:T (theta_gt, theta_type in [0, 1], the AOI sending "
-        "nothing), drawn as evaluation does (beta --train-beta or 1; departs from SPEC 5)",
+        help="cooperative draws in training: 'paper' (default, random theta per sample), "
+        "'mixed' (half 'paper', half the six Table I configurations with evaluation's rules, "
+        "the AOI's path in IV-VI), a Table I configuration I..VI, or G:T (theta_gt, theta_type "
+        "in [0, 1], the AOI sending nothing), drawn as evaluation does (beta --train-beta or 1); "
+        "all but 'paper' depart from SPEC 5",
     )
     d.add_argument(
         "--supervise",
@@ -290,7 +306,11 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
 
     # The data, and the validation scenes.
     train_folder = SceneFolder.from_args(
-        a["data"], a["maps"], (a["synthetic"], a["generator_seed"], a["family"]), "--"
+        a["data"],
+        a["maps"],
+        (a["synthetic"], a["generator_seed"], a["family"]),
+        "--",
+        a["synthetic_stream"],
     )
     if a["train_beta"] is not None and not 0.0 <= a["train_beta"] <= 4.0:
         raise TrainSetupError(f"--train-beta must lie in [0, 4], got {a['train_beta']}")
@@ -305,11 +325,18 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
     if n_val_sources > 1:
         raise TrainSetupError("give one of --val-data, --val-synthetic and --val-split")
     if a["val_split"] is not None:
+        if train_folder.stream is not None:
+            raise TrainSetupError(
+                "--val-split splits a scene folder; a stream never repeats a scene: validate "
+                "with --val-synthetic N (a held-out generator seed) or --val-data"
+            )
         train_indices, val_pool = split_scenes(n, a["val_split"], a["val_seed"])
         val_folder = train_folder
     elif a["val_data"] is not None or a["val_synthetic"] is not None:
-        maps = a["val_maps"] if a["val_maps"] is not None else a["maps"]
         val_family = a["val_family"] if a["val_family"] is not None else a["family"]
+        maps = a["val_maps"]
+        if maps is None and (a["val_data"] is not None or val_family == REAL_ROADS):
+            maps = a["maps"]  # the training maps, where the validation scenes need a map folder
         val_folder = SceneFolder.from_args(
             a["val_data"], maps, (a["val_synthetic"], a["val_generator_seed"], val_family), "--val-"
         )

@@ -1,4 +1,5 @@
-"""The trainer's data: the scene folders (real or synthetic), the fixed seeded train/validation
+"""The trainer's data: the scene folders (real or synthetic) or a stream of generated scenes,
+the fixed seeded train/validation
 split, the epoch plan (a seeded permutation, sharded over ranks) and the loaders that build it.
 
 The plan of epoch ``e`` is ``permutation(seed, e)`` of the training scenes, cut into global
@@ -15,11 +16,20 @@ from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..data import ArgoverseDataset, BatchLoader, SyntheticDataset, collate_torch, to_torch
+from ..data import (
+    ArgoverseDataset,
+    BatchLoader,
+    SyntheticDataset,
+    SyntheticStream,
+    collate_torch,
+    to_torch,
+)
+from ..data.synth_cache import REAL_ROADS
 from ..data.table_draws import TABLE_DRAWS
 
 __all__ = [
     "DataError",
+    "MIXED_DRAWS",
     "PAPER_DRAWS",
     "TABLE_DRAWS",
     "parse_draws",
@@ -33,6 +43,8 @@ __all__ = [
 
 #: ``--train-draws`` default: the paper's random draws per sample (SPEC 5).
 PAPER_DRAWS = "paper"
+#: ``--train-draws mixed``: half the paper's draws, half Table I configurations I-VI.
+MIXED_DRAWS = "mixed"
 
 # Stream tags for the seeded generators (the epoch order uses (seed, epoch) as BatchLoader does).
 _SPLIT_STREAM = 0x5B17
@@ -45,10 +57,13 @@ class DataError(ValueError):
 
 @dataclass(frozen=True)
 class SceneFolder:
-    """A folder of scene CSVs and its map folder."""
+    """A folder of scene CSVs and its map folder, or (``stream`` set) a stream of generated
+    scenes: ``(family, generator seed, samples per epoch)`` on the maps of ``maps`` for
+    real-roads."""
 
     scenes: str
-    maps: str
+    maps: Optional[str]
+    stream: Optional[Tuple[str, int, int]] = None
 
     @classmethod
     def from_args(
@@ -57,20 +72,49 @@ class SceneFolder:
         maps: Optional[str],
         generated: Tuple[Optional[int], int, str],
         flag: str,
+        stream: Optional[int] = None,
     ) -> "SceneFolder":
-        """``--data DIR --maps DIR`` or ``--synthetic N --generator-seed S --family F``
-        (``generated`` is ``(N, S, F)``; ``flag`` is the prefix used in messages: ``--`` or
-        ``--val-``)."""
+        """``--data DIR --maps DIR``, ``--synthetic N --generator-seed S --family F`` or
+        ``--synthetic-stream N --generator-seed S --family F`` (``generated`` is ``(N, S, F)``,
+        ``stream`` the stream's N; ``--maps DIR`` for the real-roads family; ``flag`` is the
+        prefix used in messages: ``--`` or ``--val-``)."""
         synthetic, generator_seed, family = generated
-        if data is not None and synthetic is not None:
-            raise DataError(f"give {flag}data or {flag}synthetic, not both")
+        given = [
+            k
+            for k, v in (("data", data), ("synthetic", synthetic), ("synthetic-stream", stream))
+            if v is not None
+        ]
+        if len(given) > 1:
+            raise DataError(
+                f"give one of {flag}data, {flag}synthetic and {flag}synthetic-stream, not {given}"
+            )
+        real_roads = family == REAL_ROADS
+        if real_roads and data is None:
+            if maps is None:
+                raise DataError(
+                    f"{flag}family real-roads needs {flag}maps DIR, an Argoverse 1 map folder "
+                    "(e.g. ../shared/data/argoverse1/map_files)"
+                )
+            if not os.path.isdir(maps):
+                raise DataError(f"{flag}maps {maps}: no such folder")
+        elif maps is not None and data is None:
+            raise DataError(
+                f"{flag}maps is for {flag}data or {flag}family real-roads; {family!r} makes its own map"
+            )
+        if stream is not None:
+            if stream < 1:
+                raise DataError(f"{flag}synthetic-stream must be >= 1, got {stream}")
+            return cls("", maps if real_roads else None, (family, generator_seed, stream))
         if synthetic is not None:
             if synthetic < 1:
                 raise DataError(f"{flag}synthetic must be >= 1, got {synthetic}")
-            root = SyntheticDataset(
-                scenes=synthetic, generator_seed=generator_seed, family=family
-            ).root
-            return cls(os.fspath(root / "forecasting"), os.fspath(root / "map_files"))
+            ds = SyntheticDataset(
+                scenes=synthetic,
+                generator_seed=generator_seed,
+                family=family,
+                maps=maps if real_roads else None,
+            )
+            return cls(os.fspath(ds.root / "forecasting"), os.fspath(ds.map_dir))
         if data is None:
             raise DataError(f"no data: give {flag}data DIR {flag}maps DIR or {flag}synthetic N")
         if maps is None:
@@ -81,6 +125,16 @@ class SceneFolder:
         return cls(os.fspath(data), os.fspath(maps))
 
     def dataset(self, **kwargs: Any) -> ArgoverseDataset:
+        if self.stream is not None:
+            family, generator_seed, per_epoch = self.stream
+            return SyntheticStream(
+                family=family,
+                maps=self.maps,
+                generator_seed=generator_seed,
+                samples_per_epoch=per_epoch,
+                **kwargs,
+            )
+        assert self.maps is not None
         return ArgoverseDataset(self.scenes, self.maps, **kwargs)
 
     def training_dataset(
@@ -95,7 +149,10 @@ class SceneFolder:
         the re-timing factor of every cooperative actor (in [0, 4]; ``None``: the paper's
         augmentation, U[0, 2) per actor).
 
-        ``draws`` other than :data:`PAPER_DRAWS` gives every sample evaluation-style draws
+        ``draws`` = :data:`MIXED_DRAWS` gives each sample the paper's draws with probability 0.5,
+        else one of the six Table I configurations (uniformly) with evaluation's rules: a
+        documented departure from SPEC 5 (issue 27's second recipe; ``graph_build``'s
+        ``Mode::Mixed``). Any other ``draws`` gives every sample evaluation-style draws
         (the AOI never drawn by theta_gt; beta ``beta`` or 1), a departure from SPEC 5 for
         controlled experiments (runs 7 and 8 of docs/results.md): a Table I configuration
         (``I`` ... ``VI``), or ``G:T``, theta_gt ``G`` and theta_type ``T`` (each in [0, 1]) with
@@ -104,6 +161,12 @@ class SceneFolder:
         if draws == PAPER_DRAWS:
             extra: Dict[str, Any] = {"theta_gt": 0.0} if baseline else {}
             return self.dataset(mode="train", seed=seed, beta=beta, **extra)
+        if draws == MIXED_DRAWS:
+            if baseline:
+                raise DataError("--train-draws mixed: the Baseline trains on configuration I only")
+            if beta is not None:
+                raise DataError("--train-draws mixed fixes its own beta: drop --train-beta")
+            return self.dataset(mode="mixed", seed=seed)
         theta_gt, theta_type, theta_aoi = parse_draws(draws)
         if baseline and (theta_gt > 0.0 or theta_aoi):
             raise DataError(f"--train-draws {draws}: the Baseline trains on configuration I only")
@@ -130,8 +193,8 @@ def parse_draws(draws: str) -> Tuple[float, float, bool]:
         return gt, ty, False
     if draws not in TABLE_DRAWS:
         raise DataError(
-            f"--train-draws: unknown configuration {draws!r}; choose {PAPER_DRAWS!r}, one of "
-            f"{list(TABLE_DRAWS)} or G:T"
+            f"--train-draws: unknown configuration {draws!r}; choose {PAPER_DRAWS!r}, "
+            f"{MIXED_DRAWS!r}, one of {list(TABLE_DRAWS)} or G:T"
         )
     return TABLE_DRAWS[draws]
 
