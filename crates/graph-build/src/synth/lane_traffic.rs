@@ -23,7 +23,9 @@ use rand::Rng;
 
 use super::gap_acceptance::{accepts, Neighbour};
 use super::gaussian::normal;
-use super::idm::{idm, IDM_DECEL, MAX_DECEL, VEHICLE_LENGTH_M};
+use super::idm::{
+    idm, IDM_ACCEL, IDM_DECEL, IDM_HEADWAY_S, IDM_JAM_GAP_M, MAX_DECEL, VEHICLE_LENGTH_M,
+};
 use super::lane_graph::LaneGraph;
 use crate::map::{LaneMap, NO_LANE};
 
@@ -31,8 +33,8 @@ use crate::map::{LaneMap, NO_LANE};
 pub const DT_S: f64 = 0.1;
 /// The route ahead a vehicle keeps chosen, metres.
 const ROUTE_AHEAD_M: f64 = 100.0;
-/// Car following looks this far ahead, metres.
-const LOOK_AHEAD_M: f64 = 80.0;
+/// Car following and junctions are looked for this far ahead, metres.
+const LOOK_AHEAD_M: f64 = 100.0;
 /// Vehicle width, metres (a mid-size car, 1.8-1.9 m).
 pub const VEHICLE_WIDTH_M: f64 = 1.9;
 /// Lateral half-width of the band ahead of a vehicle in which it sees any part of another
@@ -55,8 +57,17 @@ const LANE_CHANGE_P: (f64, f64) = (0.002, 0.03);
 const BRAKE_P: f64 = 0.0015;
 /// Highest speed any vehicle reaches, m/s (the desired speed's upper clamp).
 pub const MAX_SPEED: f64 = 25.0;
-/// Distance before an intersection at which a vehicle decides whether it stops, metres.
-const STOP_DECISION_M: f64 = 40.0;
+/// Extra distance beyond [`approach_m`] at which a vehicle decides whether it stops and starts
+/// to see the stop line of a junction it does not hold, metres.
+const DECISION_MARGIN_M: f64 = 10.0;
+
+/// The distance before a junction at which a vehicle at speed `v` asks to enter it, metres: the
+/// IDM's desired gap to a standing obstacle at that speed plus 15 m (at most [`LOOK_AHEAD_M`]),
+/// so that a vehicle let through never brakes for the stop line it would have had.
+fn approach_m(v: f64) -> f64 {
+    let s_star = IDM_JAM_GAP_M + v * IDM_HEADWAY_S + v * v / (2.0 * (IDM_ACCEL * IDM_DECEL).sqrt());
+    (s_star + 15.0).min(LOOK_AHEAD_M - DECISION_MARGIN_M)
+}
 
 /// A vehicle's stop before the intersection it approaches.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -491,7 +502,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
                 && !v.holds_intersection
                 && matches!(v.stop, Stop::Through | Stop::Waited)
                 && next_intersection(road, v).is_some_and(|(d, _)| {
-                    d <= v.v * v.v / (2.0 * IDM_DECEL) + 10.0 && leads[k].is_none_or(|(g, _)| g > d)
+                    d <= approach_m(v.v) && leads[k].is_none_or(|(g, _)| g > d)
                 })
         })
         .collect();
@@ -534,7 +545,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
             // A stop line: before an intersection it may not enter yet, or while it waits.
             if let Some((dist, _)) = next_intersection(road, v) {
                 let blocked = !v.holds_intersection || matches!(v.stop, Stop::Stopping(_));
-                if blocked {
+                if blocked && dist <= approach_m(v.v) + DECISION_MARGIN_M {
                     let line = (dist + VEHICLE_LENGTH_M / 2.0, 0.0);
                     if lead.is_none_or(|(g, _)| line.0 < g) {
                         lead = Some(line);
@@ -672,7 +683,7 @@ fn advance_stop(road: Road, v: &mut Vehicle, dt_s: f64, rng: &mut impl Rng) {
             }
             v.stop = Stop::Undecided;
         }
-        (Some((d, _)), Stop::Undecided) if d <= STOP_DECISION_M => {
+        (Some((d, _)), Stop::Undecided) if d <= approach_m(v.v) + DECISION_MARGIN_M => {
             let u = rng.random::<f64>();
             v.stop = if u < 0.55 {
                 Stop::Through

@@ -10,7 +10,7 @@
 //!    point on an intersection lane (probability 0.35), on a lane that branches into several
 //!    successors (0.20), on a lane with a same-direction neighbour (0.20), or on any lane (0.25);
 //!    within each class by lane length.
-//! 3. **Vehicles**: 10-80 (uniform), on lanes within 90 m of the centre, at least 7 m apart; 0-20 %
+//! 3. **Vehicles**: 10-80 (uniform), on lanes within 150 m of the centre, at least 7 m apart; 0-20 %
 //!    of them parked off the lanes (beside a lane without a right neighbour, 1.2-2.2 m beyond
 //!    its edge and at least 2.6 m from every centreline); 2 % of the others stand in their lane
 //!    for the whole scene (a stopped or double-parked car). Initial speeds 30-100 % of the
@@ -21,8 +21,10 @@
 //! 5. **AGENT**, among the vehicles (not parked, not standing) present at all 50 steps within
 //!    40 m of the centre at the present: one that turns in its future (probability 0.35), changes
 //!    lanes in its future (0.15), follows a leader within 30 m at the present (0.25), or any
-//!    (0.25). The first three are Argoverse's "interesting" behaviours, so their members must
-//!    also move (at least 5 m over the 50 steps); a class with no member falls through to any.
+//!    (0.25). Argoverse mined moving, "interesting" behaviour, so the AGENT must also move at
+//!    least 10 m over the 50 steps, except in a tenth of the scenes (drawn first), where any
+//!    vehicle of the class qualifies; an empty class falls through to the moving candidates,
+//!    then to all.
 //! 6. **AV**: a vehicle present at all 50 steps 5-50 m from the AGENT at the present (else the
 //!    nearest present one).
 //! 7. A draw in which two bodies touch at a recorded step (a corner of the real maps the traffic
@@ -53,7 +55,7 @@ pub const NAME: &str = "real-roads";
 /// A tag mixed into the seed of this family's scenes.
 const FAMILY_TAG: u64 = 0x7265_616c_726f;
 /// Vehicles are placed on lanes within this distance of the centre, metres.
-const SPAWN_RADIUS_M: f64 = 90.0;
+const SPAWN_RADIUS_M: f64 = 150.0;
 /// Vehicles per scene (inclusive), parked ones included.
 pub const VEHICLES: (usize, usize) = (10, 80);
 /// Largest fraction of a scene's vehicles that are parked.
@@ -66,8 +68,11 @@ const SPAWN_SPACING_M: f64 = 7.0;
 const WARM_UP_STEPS: (usize, usize) = (30, 100);
 /// The AGENT is within this distance of the centre at the present, metres.
 const AGENT_RADIUS_M: f64 = 40.0;
-/// An "interesting" AGENT moves at least this far between the first and last step, metres.
-const INTERESTING_MOTION_M: f64 = 5.0;
+/// An "interesting" AGENT moves at least this far between the first and last step, metres (an
+/// average of 2 m/s).
+const INTERESTING_MOTION_M: f64 = 10.0;
+/// Probability that the AGENT is drawn without the motion condition.
+const UNCONDITIONED_AGENT_P: f64 = 0.1;
 /// "Follows": the AGENT's leader at most this far ahead at the present, metres.
 const FOLLOW_GAP_M: f64 = 30.0;
 /// Parked actors stand at least this far from every centreline, metres.
@@ -386,15 +391,19 @@ impl CityRoads {
         let moves = |k: usize| {
             dist(tracks[k].xy_m[0], tracks[k].xy_m[TOTAL_STEPS - 1]) >= INTERESTING_MOTION_M
         };
+        let unconditioned = rng.random_bool(UNCONDITIONED_AGENT_P);
         let class: Vec<usize> = candidates
             .iter()
             .copied()
-            .filter(|&k| wanted(k) && moves(k))
+            .filter(|&k| wanted(k) && (unconditioned || moves(k)))
             .collect();
-        let pool = if class.is_empty() {
-            &candidates
-        } else {
+        let moving: Vec<usize> = candidates.iter().copied().filter(|&k| moves(k)).collect();
+        let pool = if !class.is_empty() {
             &class
+        } else if !moving.is_empty() && !unconditioned {
+            &moving
+        } else {
+            &candidates
         };
         let agent = pool[rng.random_range(0..pool.len())];
         let here = tracks[agent].xy_m[NOW_STEP];
