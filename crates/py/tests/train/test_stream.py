@@ -104,6 +104,9 @@ def test_real_roads_data_sets_are_cached_per_map_folder(
     ds = SyntheticDataset(scenes=3, generator_seed=2, family="real-roads", maps=MAPS)
     assert len(ds) == 3 and ds.map_dir == MAPS
     assert {ds[i]["city"] for i in range(3)} <= {"MIA", "PIT"}
+    # The second time, the complete folder is found (the key survives its JSON round trip).
+    again = SyntheticDataset(scenes=3, generator_seed=2, family="real-roads", maps=MAPS)
+    assert again.root == ds.root and len(list((tmp_path / "cache").iterdir())) == 1
     with pytest.raises(ValueError, match="maps"):
         SyntheticDataset(scenes=3, family="real-roads")
     with pytest.raises(ValueError, match="own map"):

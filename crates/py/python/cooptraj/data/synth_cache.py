@@ -48,7 +48,8 @@ def _maps_key(maps: Optional[PathLike]) -> Optional[Dict[str, Any]]:
     folder = Path(maps).resolve()
     if not folder.is_dir():
         raise DataIOError(f"maps {maps}: no such folder")
-    files = sorted((p.name, p.stat().st_size) for p in folder.glob("*_vector_map.xml"))
+    # Lists, not tuples: the key is compared with its JSON round trip (the marker file).
+    files = sorted([p.name, p.stat().st_size] for p in folder.glob("*_vector_map.xml"))
     return {"folder": os.fspath(folder), "files": files}
 
 
