@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
     });
     let all = RealRoads::open(&map_dir, None).unwrap();
     for city in all.cities() {
-        let one = RealRoads::open(&map_dir, Some(&[city.0.clone()])).unwrap();
+        let one = RealRoads::open(&map_dir, Some(std::slice::from_ref(&city.0))).unwrap();
         let mut index = 0usize;
         g.bench_function(format!("real_roads_{}", city.0), |b| {
             b.iter(|| {

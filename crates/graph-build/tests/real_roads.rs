@@ -379,8 +379,8 @@ fn others_are_reported_only_near_the_av() {
     truth[2].xy_m = (0..TOTAL_STEPS).map(|s| [s as f64 * 30.0, 5.0]).collect();
     let (scene, kept) = report(&truth, 1);
     let mut reported = 0;
-    for t in 2..scene.num_tracks() {
-        assert_eq!(kept[t], 2);
+    for (t, &actor) in kept.iter().enumerate().skip(2) {
+        assert_eq!(actor, 2);
         for s in 0..TOTAL_STEPS {
             if let Some(p) = scene.position(t, s) {
                 let av = truth[1].xy_m[s];

@@ -201,8 +201,8 @@ fn report_track(
     };
     let mut last: Option<[f64; 2]> = None;
     let mut repeating = false;
-    for step in 0..TOTAL_STEPS {
-        if !seen[step] {
+    for (step, &is_seen) in seen.iter().enumerate().take(TOTAL_STEPS) {
+        if !is_seen {
             scene.observed.push(false);
             scene.xy_m.push([0.0; 2]);
             last = None;

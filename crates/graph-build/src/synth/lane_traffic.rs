@@ -372,7 +372,7 @@ fn corridor_leader(
     let sees = |i: usize, j: usize| -> Option<f64> {
         let (hi, hj) = (head[i], head[j]);
         let cos = hi[0] * hj[0] + hi[1] * hj[1];
-        let reach = if cos > 0.25 || cos < -0.5 {
+        let reach = if !(-0.5..=0.25).contains(&cos) {
             CORRIDOR_AHEAD_M
         } else {
             CROSSING_AHEAD_M

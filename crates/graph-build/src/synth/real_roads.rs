@@ -328,8 +328,8 @@ impl CityRoads {
         let mut follows = vec![false; n];
         for step in 0..TOTAL_STEPS {
             if step == NOW_STEP {
-                for k in 0..n {
-                    follows[k] = lane_traffic::leader_gap(road, &vehicles, k)
+                for (k, f) in follows.iter_mut().enumerate() {
+                    *f = lane_traffic::leader_gap(road, &vehicles, k)
                         .is_some_and(|g| g <= FOLLOW_GAP_M);
                 }
             }
@@ -347,8 +347,8 @@ impl CityRoads {
                     changes[k] |= v.changing_lanes();
                 }
             }
-            if step + 1 < TOTAL_STEPS {
-                lane_traffic::advance(road, &mut vehicles, durations[step], rng);
+            if let Some(&dt) = durations.get(step) {
+                lane_traffic::advance(road, &mut vehicles, dt, rng);
             }
         }
 
