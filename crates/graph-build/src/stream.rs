@@ -1,8 +1,9 @@
 //! [`SceneStream`]: a fresh generated scene for every sample, built into its graph on the fly
 //! with no file in between. Sample `index` of epoch `epoch` is scene `index` of the generator's
-//! data set `mix(generator_seed, epoch)` (the scene `cooptraj synth --seed` of that seed would
-//! write), and its cooperative draws are those of a scene file `index.csv` under the same
-//! [`Sampling`]. So a sample depends only on (generator seed, sampling seed, epoch, index), never
+//! data set `mix(generator_seed, epoch)`: for real-roads the scene `cooptraj synth --seed` of that
+//! seed would write; for a grid family the same scene, simulated on the network of
+//! `generator_seed` (not of the epoch's seed). Its cooperative draws are those of a scene file
+//! `index.csv` under the same [`Sampling`]. So a sample depends only on (generator seed, sampling seed, epoch, index), never
 //! on worker count or order, and a resumed run sees the very samples it would have seen.
 
 use std::path::Path;
@@ -94,7 +95,7 @@ impl SceneStream {
     }
 
     /// Scene `index` of `epoch`, as read back from the CSV text `cooptraj synth` writes of it
-    /// (so a streamed sample equals the sample of the written file, bit for bit).
+    /// (so a streamed sample equals the sample of that written file, bit for bit).
     pub fn scene(&self, epoch: u64, index: usize) -> Result<Scene> {
         let seed = self.epoch_seed(epoch);
         let scene = match &self.source {
@@ -106,7 +107,14 @@ impl SceneStream {
     }
 
     /// The graph of sample `index` under `sampling` (its epoch picks the scene and the draws).
+    /// An index at or beyond [`SceneStream::len`] is an error.
     pub fn get(&self, index: usize, sampling: &Sampling) -> Result<SceneGraph> {
+        if index >= self.len {
+            return Err(crate::Error::InvalidArgument {
+                name: "index",
+                detail: format!("{index} is out of range for {} samples per epoch", self.len),
+            });
+        }
         let scene = self.scene(sampling.epoch, index)?;
         let map = match &self.source {
             Source::RealRoads(roads) => roads.map(&scene.city)?,

@@ -157,6 +157,14 @@ fn vehicles_keep_to_real_lanes_and_physical_bounds_and_never_overlap() {
         checked > 10_000 && moving_steps > 1000,
         "{checked} {moving_steps}"
     );
+    // The overlap check above can only fail between parked and moving actors: the generator
+    // redraws a scene whose bodies touch. So bound how often it has to.
+    let discarded: u64 = all.iter().map(|(_, t)| t.discarded_overlap).sum();
+    assert!(
+        discarded * 10 <= all.len() as u64,
+        "{discarded} draws discarded for touching bodies in {} scenes",
+        all.len()
+    );
 }
 
 #[test]

@@ -249,7 +249,7 @@ impl Dataset {
         guard(|| {
             let family = to_py(py, Family::parse(family))?;
             let open = || {
-                let stream = match family_maps(family, &maps)? {
+                let stream = match family_maps(family, &maps, &cities)? {
                     Some(dir) => {
                         SceneStream::real_roads(dir, &cities, generator_seed, samples_per_epoch)
                     }
@@ -349,8 +349,18 @@ fn collate(py: Python<'_>, samples: Vec<Bound<'_, PyAny>>) -> PyResult<Py<PyDict
 }
 
 /// The map folder a family simulates on: `maps` for real-roads (required), none for the grid
-/// families (which make their own; giving one is an error).
-fn family_maps(family: Family, maps: &Option<PathBuf>) -> graph_build::Result<Option<&Path>> {
+/// families (which make their own; giving maps or cities is an error).
+fn family_maps<'a>(
+    family: Family,
+    maps: &'a Option<PathBuf>,
+    cities: &[String],
+) -> graph_build::Result<Option<&'a Path>> {
+    if family != Family::RealRoads && !cities.is_empty() {
+        return Err(graph_build::Error::InvalidArgument {
+            name: "cities",
+            detail: format!("{:?} makes its own map: give no cities", family.name()),
+        });
+    }
     match (family, maps) {
         (Family::RealRoads, Some(dir)) => Ok(Some(dir)),
         (Family::RealRoads, None) => Err(graph_build::Error::InvalidArgument {
@@ -382,7 +392,7 @@ fn synth(
 ) -> PyResult<usize> {
     guard(|| {
         let family = to_py(py, Family::parse(family))?;
-        let written = py.detach(|| match family_maps(family, &maps)? {
+        let written = py.detach(|| match family_maps(family, &maps, &cities)? {
             Some(dir) => {
                 let roads = RealRoads::open(dir, Some(&cities))?;
                 graph_build::synth::generate_real_roads(&out, &roads, (scenes, seed), |_| {})

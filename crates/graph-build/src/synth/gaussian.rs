@@ -1,5 +1,6 @@
-//! Standard normal draws for the generator (Box-Muller over the seeded generator, so no
-//! distribution crate is needed and the draws are the same on every platform).
+//! Standard normal draws for the generator: Box-Muller over the seeded generator, so no
+//! distribution crate is needed. The same seed gives the same draws on the same platform; across
+//! platforms the C library's `ln` and `cos` may round their last bit differently.
 
 use rand::Rng;
 

@@ -25,8 +25,9 @@ const NEIGHBOUR_HEADING_RAD: f64 = std::f64::consts::FRAC_PI_6;
 pub const CROSSING_ANGLE_RAD: f64 = std::f64::consts::FRAC_PI_6;
 
 /// A lane retracing another the opposite way within this distance is shadowed, metres: two cars
-/// passing that close would touch (a car is 1.9 m wide).
-pub const SHADOW_DISTANCE_M: f64 = 2.0;
+/// passing that close would touch or take each other for an obstacle (the lane band of
+/// `lane_traffic` reaches 2.3 m).
+pub const SHADOW_DISTANCE_M: f64 = 2.4;
 
 /// The traffic view of one lane map. Lane indices are the map's.
 #[derive(Clone, Debug)]
@@ -52,9 +53,10 @@ pub struct LaneGraph {
     pub junction: Vec<bool>,
     /// CSR offsets into `conflicts`, one row per lane.
     pub conflict_offsets: Vec<u32>,
-    /// For each intersection lane, the other intersection lanes whose centrelines come within
+    /// For each junction lane, the other junction lanes whose centrelines come within
     /// [`CONFLICT_DISTANCE_M`] of it (crossing or merging), ascending. Lanes that only share their
-    /// start (one queue diverging) are not listed: car following keeps those apart.
+    /// start (one queue diverging) and a lane's own predecessors and successors (one path) are not
+    /// listed: car following keeps those apart.
     pub conflicts: Vec<u32>,
 }
 
@@ -130,8 +132,11 @@ impl LaneGraph {
                 }
                 for other in map.lanes_in_box(lo, hi) {
                     let o = other as usize;
+                    let linked = map.successors_of(lane).contains(&other)
+                        || map.predecessors_of(lane).contains(&other);
                     if o != lane
                         && graph.junction[o]
+                        && !linked
                         && !shares_start(map, lane, o)
                         && polylines_within(pts, map.centerline(o), CONFLICT_DISTANCE_M)
                     {
@@ -262,22 +267,35 @@ fn segment_at(arc: &[f64], s: f64) -> usize {
 }
 
 /// The largest curvature of a polyline, 1/m: the heading change over each window of at least
-/// [`CURVATURE_WINDOW_M`] of arc, divided by its length.
+/// [`CURVATURE_WINDOW_M`] of arc, divided by its length (over the whole lane when it is shorter).
 fn max_curvature(pts: &[[f64; 2]], arc: &[f64]) -> f64 {
+    // Segments of zero length have no heading: leave them out.
+    let segs: Vec<usize> = (0..pts.len() - 1)
+        .filter(|&k| arc[k + 1] > arc[k])
+        .collect();
     let heading = |k: usize| (pts[k + 1][1] - pts[k][1]).atan2(pts[k + 1][0] - pts[k][0]);
+    let turn = |i: usize, j: usize| {
+        let dh = heading(j) - heading(i);
+        ((dh + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI).abs()
+    };
     let mut best: f64 = 0.0;
-    for i in 0..pts.len().saturating_sub(2) {
-        for j in i + 1..pts.len() - 1 {
+    let mut any_window = false;
+    for (a, &i) in segs.iter().enumerate() {
+        for &j in &segs[a + 1..] {
             // Heading change between segment i and segment j, over the arc between their middles.
             let span = (arc[j] + arc[j + 1] - arc[i] - arc[i + 1]) / 2.0;
             if span >= CURVATURE_WINDOW_M {
-                let mut dh = heading(j) - heading(i);
-                dh = (dh + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
-                best = best.max(dh.abs() / span);
+                best = best.max(turn(i, j) / span);
+                any_window = true;
                 break;
             }
         }
+    }
+    // A lane too short for one window: its whole heading change over its whole length.
+    if !any_window && segs.len() >= 2 {
+        let (i, j) = (segs[0], segs[segs.len() - 1]);
+        let span = ((arc[j] + arc[j + 1] - arc[i] - arc[i + 1]) / 2.0).max(1e-6);
+        best = turn(i, j) / span;
     }
     best
 }

@@ -14,8 +14,9 @@
 //!   priority road or a green light), a stop-sign stop of 1-3 s (0.20), or the rest of a red
 //!   light, 2-30 s (0.25; signal cycles of 60-120 s hold red for 20-60 s, FHWA "Signal Timing
 //!   Manual", 2008, and a vehicle arriving at random waits half of it on average);
-//! - discretionary lane changes: 0.002 per step, 0.03 per step behind a leader slower than the
-//!   desired speed by more than 3 m/s; a change lasts 3-5 s (NHTSA lane-change studies report
+//! - discretionary lane changes: 0.002 per step, 0.03 per step behind a leader within 40 m slower
+//!   than the desired speed by more than 3 m/s, never within a change's length plus the stopping
+//!   approach of the next junction; a change lasts 3-5 s (NHTSA lane-change studies report
 //!   4-6 s on average, Lee et al. 2004);
 //! - hard brakes: 0.0015 per step, 3-6 m/s² for 1-2.5 s.
 
@@ -33,6 +34,9 @@ use crate::map::{LaneMap, NO_LANE};
 pub const DT_S: f64 = 0.1;
 /// The route ahead a vehicle keeps chosen, metres.
 const ROUTE_AHEAD_M: f64 = 100.0;
+/// A vehicle on another lane merging into the route counts as a leader within this distance of
+/// the merge, metres.
+const MERGE_HORIZON_M: f64 = 40.0;
 /// Car following and junctions are looked for this far ahead, metres.
 const LOOK_AHEAD_M: f64 = 100.0;
 /// Vehicle width, metres (a mid-size car, 1.8-1.9 m).
@@ -62,8 +66,9 @@ pub const MAX_SPEED: f64 = 25.0;
 const DECISION_MARGIN_M: f64 = 10.0;
 
 /// The distance before a junction at which a vehicle at speed `v` asks to enter it, metres: the
-/// IDM's desired gap to a standing obstacle at that speed plus 15 m (at most [`LOOK_AHEAD_M`]),
-/// so that a vehicle let through never brakes for the stop line it would have had.
+/// IDM's desired gap to a standing obstacle at that speed plus 15 m (at most 90 m), so that a
+/// vehicle let through at once brakes for the stop line only for the [`DECISION_MARGIN_M`] it
+/// sees it first (about 0.5 m/s² at 12 m/s).
 fn approach_m(v: f64) -> f64 {
     let s_star = IDM_JAM_GAP_M + v * IDM_HEADWAY_S + v * v / (2.0 * (IDM_ACCEL * IDM_DECEL).sqrt());
     (s_star + 15.0).min(LOOK_AHEAD_M - DECISION_MARGIN_M)
@@ -107,8 +112,9 @@ pub struct Vehicle {
     braking: (f64, f64),
     /// The stop at the next intersection entry.
     stop: Stop,
-    /// Whether it holds the intersection lanes ahead of it (or the one it is in).
-    pub holds_intersection: bool,
+    /// The junction lanes it holds (the one it is on and those ahead it was let into), empty when
+    /// it holds none; let go once its tail has left the last of them.
+    pub held: Vec<u32>,
     /// Steps spent waiting for an intersection (orders the requests).
     waiting_steps: u32,
     /// Whether it is still on the map (false once it drove off a lane without successors).
@@ -172,7 +178,7 @@ pub fn place(
         v_desired,
         braking: (0.0, 0.0),
         stop: Stop::Undecided,
-        holds_intersection: false,
+        held: Vec::new(),
         waiting_steps: 0,
         alive: true,
     };
@@ -262,17 +268,36 @@ pub fn may_hold(road: Road, v: &Vehicle, others: &[Vehicle]) -> bool {
     let mine: Vec<u32> = held_lanes(road, v).collect();
     others
         .iter()
-        .filter(|o| o.alive && o.holds_intersection)
-        .all(|o| !conflicts(road, &mine, held_lanes(road, o)))
+        .filter(|o| o.alive && !o.held.is_empty())
+        .all(|o| !conflicts(road, &mine, o.held.iter().copied()))
 }
 
-/// Marks `v` as holding its intersection lanes (for vehicles placed inside an intersection).
-pub fn hold(v: &mut Vehicle) {
-    v.holds_intersection = true;
+/// Lets `v` hold the junction lanes it is on and about to enter (a vehicle placed inside a
+/// junction, or granted its request).
+pub fn hold(road: Road, v: &mut Vehicle) {
+    let lanes: Vec<u32> = held_lanes(road, v).collect();
+    for l in lanes {
+        if !v.held.contains(&l) {
+            v.held.push(l);
+        }
+    }
+}
+
+/// Whether `v` holds the junction lanes it is about to enter.
+fn holds_next(road: Road, v: &Vehicle) -> bool {
+    match next_intersection(road, v) {
+        Some((_, k)) => v.held.contains(&v.route[k]),
+        None => true,
+    }
 }
 
 /// Vehicles per lane, sorted by arc length: `(s, index)`.
 type Occupancy = std::collections::HashMap<u32, Vec<(f64, usize)>, foldhash::fast::FixedState>;
+
+/// Every vehicle's route, copied (the step changes the vehicles while it reads them).
+fn routes_of(vehicles: &[Vehicle]) -> Vec<Vec<u32>> {
+    vehicles.iter().map(|v| v.route.clone()).collect()
+}
 
 fn occupancy(vehicles: &[Vehicle]) -> Occupancy {
     let mut occ: Occupancy = Occupancy::with_hasher(foldhash::fast::FixedState::with_seed(0));
@@ -291,7 +316,7 @@ fn occupancy(vehicles: &[Vehicle]) -> Occupancy {
 /// two distances to the merge.
 fn leader_along(
     road: Road,
-    occ: &Occupancy,
+    (occ, routes): (&Occupancy, &[Vec<u32>]),
     (lane, s, me): (u32, f64, usize),
     route: &[u32],
 ) -> Option<(f64, usize)> {
@@ -307,9 +332,10 @@ fn leader_along(
         if base > LOOK_AHEAD_M {
             break;
         }
-        if let Some(prev) = previous {
-            // `base` is the distance to the start of `l`: vehicles merging into it from another
-            // predecessor, nearer that start, go first.
+        if let (Some(prev), true) = (previous, base <= MERGE_HORIZON_M) {
+            // `base` is the distance to the start of `l`: vehicles routed into it from another
+            // predecessor, nearer that start, go first; their gap is at least a car and the jam
+            // distance, so that a near tie does not read as a collision.
             for &p in road.map.predecessors_of(l as usize) {
                 if p == prev || p == lane {
                     continue;
@@ -317,8 +343,9 @@ fn leader_along(
                 if let Some(list) = occ.get(&p) {
                     for &(so, k) in list {
                         let to_merge = road.len(p) - so;
-                        if to_merge < base || (to_merge == base && k < me) {
-                            consider(base - to_merge, k);
+                        let routed = routes[k].first() == Some(&l);
+                        if routed && (to_merge < base || (to_merge == base && k < me)) {
+                            consider((base - to_merge).max(VEHICLE_LENGTH_M + IDM_JAM_GAP_M), k);
                         }
                     }
                 }
@@ -344,17 +371,44 @@ fn leader_along(
 /// is within [`LOOK_AHEAD_M`].
 pub fn leader_gap(road: Road, vehicles: &[Vehicle], k: usize) -> Option<f64> {
     let v = &vehicles[k];
-    leader_along(road, &occupancy(vehicles), (v.lane, v.s_m, k), &v.route).map(|(g, _)| g)
+    let routes = routes_of(vehicles);
+    leader_along(
+        road,
+        (&occupancy(vehicles), &routes),
+        (v.lane, v.s_m, k),
+        &v.route,
+    )
+    .map(|(g, _)| g)
 }
 
-/// The nearest vehicle behind arc length `s` on `lane` (on the lane itself only): (centre
-/// distance, its index).
-fn follower_on(occ: &Occupancy, lane: u32, s: f64, me: usize) -> Option<(f64, usize)> {
-    occ.get(&lane)?
+/// The nearest vehicle behind arc length `s` on `lane`, or on its predecessors when the lane
+/// has none behind: (centre distance, its index).
+fn follower_on(
+    road: Road,
+    occ: &Occupancy,
+    (lane, s): (u32, f64),
+    me: usize,
+) -> Option<(f64, usize)> {
+    let on_lane = occ.get(&lane).and_then(|list| {
+        list.iter()
+            .rev()
+            .find(|&&(so, k)| k != me && so <= s)
+            .map(|&(so, k)| (s - so, k))
+    });
+    if on_lane.is_some() {
+        return on_lane;
+    }
+    road.map
+        .predecessors_of(lane as usize)
         .iter()
-        .rev()
-        .find(|&&(so, k)| k != me && so <= s)
-        .map(|&(so, k)| (s - so, k))
+        .filter_map(|p| occ.get(p).map(|list| (p, list)))
+        .filter_map(|(&p, list)| {
+            list.iter()
+                .rev()
+                .find(|&&(_, k)| k != me)
+                .map(|&(so, k)| (s + road.len(p) - so, k))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
 }
 
 /// The nearest vehicle in the band ahead of `me` whatever its lane (see
@@ -362,10 +416,23 @@ fn follower_on(occ: &Occupancy, lane: u32, s: f64, me: usize) -> Option<(f64, us
 /// crossing vehicles that each see the other ahead, only the one behind along their mean heading
 /// yields; oncoming ones both stop.
 fn corridor_leader(
+    road: Road,
     (pos, head, by_x): (&[[f64; 2]], &[[f64; 2]], &[usize]),
     vehicles: &[Vehicle],
     me: usize,
 ) -> Option<(f64, f64)> {
+    // Whether `j`'s centre lies within the band around `i`'s own lane (or the next lane of its
+    // route), offset as `i` is: on a curve the straight band ahead sweeps over other lanes.
+    let on_my_lane = |i: usize, j: usize| -> bool {
+        let v = &vehicles[i];
+        let reach = CORRIDOR_HALF_WIDTH_M + VEHICLE_WIDTH_M / 2.0;
+        std::iter::once(v.lane)
+            .chain(v.route.first().copied())
+            .any(|l| {
+                let (_, d) = road.graph.project(road.map, l as usize, pos[j]);
+                (d - v.offset_m).abs() <= reach
+            })
+    };
     // Whether `j`'s body (its centre, corners and edge middles) reaches into the band ahead of
     // `i` (its width plus a margin); then the centre-equivalent distance: the nearest such point's
     // distance along `i`'s heading plus half a car (the IDM subtracts a car length).
@@ -402,16 +469,19 @@ fn corridor_leader(
                 }
             }
         }
-        nearest
-            .is_finite()
+        // Same-way and oncoming vehicles count only in `i`'s own lane; crossing ones anywhere in
+        // the band (a junction).
+        let crossing = (-0.5..=0.25).contains(&cos);
+        (nearest.is_finite() && (crossing || on_my_lane(i, j)))
             .then_some(nearest + VEHICLE_LENGTH_M / 2.0)
     };
     let mut best: Option<(f64, f64)> = None;
     let x = pos[me][0];
-    let from = by_x.partition_point(|&j| pos[j][0] < x - CORRIDOR_AHEAD_M);
+    let window = CORRIDOR_AHEAD_M + VEHICLE_LENGTH_M / 2.0 + VEHICLE_WIDTH_M / 2.0;
+    let from = by_x.partition_point(|&j| pos[j][0] < x - window);
     for &j in by_x[from..]
         .iter()
-        .take_while(|&&j| pos[j][0] <= x + CORRIDOR_AHEAD_M)
+        .take_while(|&&j| pos[j][0] <= x + window)
     {
         let u = &vehicles[j];
         if j == me || !u.alive {
@@ -442,6 +512,7 @@ fn corridor_leader(
 /// deceleration, 2 m short of it.
 pub fn settle(road: Road, vehicles: &mut [Vehicle]) {
     let occ = occupancy(vehicles);
+    let routes = routes_of(vehicles);
     let pos: Vec<[f64; 2]> = vehicles.iter().map(|v| road.position(v)).collect();
     let head: Vec<[f64; 2]> = vehicles.iter().map(|v| road.heading(v)).collect();
     let mut by_x: Vec<usize> = (0..vehicles.len()).collect();
@@ -449,10 +520,11 @@ pub fn settle(road: Road, vehicles: &mut [Vehicle]) {
     let caps: Vec<f64> = (0..vehicles.len())
         .map(|k| {
             let v = &vehicles[k];
-            let route = leader_along(road, &occ, (v.lane, v.s_m, k), &v.route).map(|(g, _)| g);
-            let corridor = corridor_leader((&pos, &head, &by_x), vehicles, k).map(|(g, _)| g);
+            let route =
+                leader_along(road, (&occ, &routes), (v.lane, v.s_m, k), &v.route).map(|(g, _)| g);
+            let corridor = corridor_leader(road, (&pos, &head, &by_x), vehicles, k).map(|(g, _)| g);
             let line = match next_intersection(road, v) {
-                Some((d, _)) if !v.holds_intersection => d + VEHICLE_LENGTH_M / 2.0,
+                Some((d, _)) if !holds_next(road, v) => d + VEHICLE_LENGTH_M / 2.0,
                 _ => f64::INFINITY,
             };
             let gap = route
@@ -480,6 +552,7 @@ pub fn advance(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl R
 fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
     let scale = dt_s / DT_S;
     let occ = occupancy(vehicles);
+    let routes = routes_of(vehicles);
     let pos: Vec<[f64; 2]> = vehicles.iter().map(|v| road.position(v)).collect();
     let head: Vec<[f64; 2]> = vehicles.iter().map(|v| road.heading(v)).collect();
     let mut by_x: Vec<usize> = (0..vehicles.len()).collect();
@@ -489,7 +562,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
         .map(|k| {
             let v = &vehicles[k];
             v.alive
-                .then(|| leader_along(road, &occ, (v.lane, v.s_m, k), &v.route))
+                .then(|| leader_along(road, (&occ, &routes), (v.lane, v.s_m, k), &v.route))
                 .flatten()
         })
         .collect();
@@ -499,7 +572,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
         .filter(|&k| {
             let v = &vehicles[k];
             v.alive
-                && !v.holds_intersection
+                && !holds_next(road, v)
                 && matches!(v.stop, Stop::Through | Stop::Waited)
                 && next_intersection(road, v).is_some_and(|(d, _)| {
                     d <= approach_m(v.v) && leads[k].is_none_or(|(g, _)| g > d)
@@ -509,8 +582,9 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
     requests.sort_by_key(|&k| (std::cmp::Reverse(vehicles[k].waiting_steps), k));
     for k in requests {
         if may_hold(road, &vehicles[k], vehicles) {
-            vehicles[k].holds_intersection = true;
-            vehicles[k].waiting_steps = 0;
+            let v = &mut vehicles[k];
+            hold(road, v);
+            v.waiting_steps = 0;
         } else {
             vehicles[k].waiting_steps += 1;
         }
@@ -537,14 +611,14 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
                 d += road.len(l);
             }
             let mut lead = leads[k].map(|(g, j)| (g, vehicles[j].v));
-            if let Some(c) = corridor_leader((&pos, &head, &by_x), vehicles, k) {
+            if let Some(c) = corridor_leader(road, (&pos, &head, &by_x), vehicles, k) {
                 if lead.is_none_or(|(g, _)| c.0 < g) {
                     lead = Some(c);
                 }
             }
             // A stop line: before an intersection it may not enter yet, or while it waits.
             if let Some((dist, _)) = next_intersection(road, v) {
-                let blocked = !v.holds_intersection || matches!(v.stop, Stop::Stopping(_));
+                let blocked = !holds_next(road, v) || matches!(v.stop, Stop::Stopping(_));
                 if blocked && dist <= approach_m(v.v) + DECISION_MARGIN_M {
                     let line = (dist + VEHICLE_LENGTH_M / 2.0, 0.0);
                     if lead.is_none_or(|(g, _)| line.0 < g) {
@@ -566,7 +640,8 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
     let mut started: Vec<Option<(u32, f64, f64)>> = vec![None; vehicles.len()];
     for k in 0..vehicles.len() {
         if vehicles[k].alive {
-            started[k] = lane_change_choice(road, &occ, vehicles, (k, leads[k], scale), rng);
+            started[k] =
+                lane_change_choice(road, (&occ, &routes), vehicles, (k, leads[k], scale), rng);
         }
     }
 
@@ -611,7 +686,7 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
 /// (target lane, arc length on it, duration in seconds).
 fn lane_change_choice(
     road: Road,
-    occ: &Occupancy,
+    (occ, routes): (&Occupancy, &[Vec<u32>]),
     vehicles: &[Vehicle],
     (k, lead, scale): (usize, Option<(f64, usize)>, f64),
     rng: &mut impl Rng,
@@ -621,7 +696,7 @@ fn lane_change_choice(
         || v.v < LANE_CHANGE_MIN_SPEED
         || v.v_desired == 0.0
         || road.is_intersection(v.lane)
-        || v.holds_intersection
+        || !v.held.is_empty()
     {
         return None;
     }
@@ -647,6 +722,10 @@ fn lane_change_choice(
         )
     };
     let duration = rng.random_range(LANE_CHANGE_S.0..LANE_CHANGE_S.1);
+    // The change must end, and leave room to stop, before the next junction.
+    if next_intersection(road, v).is_some_and(|(d, _)| d < v.v * duration + approach_m(v.v)) {
+        return None;
+    }
     let here = road.position(v);
     for target in [first, second] {
         if target == NO_LANE || road.is_intersection(target) || road.graph.shadowed[target as usize]
@@ -654,15 +733,17 @@ fn lane_change_choice(
             continue;
         }
         let (s, d) = road.graph.project(road.map, target as usize, here);
-        if d.abs() > 6.0 || road.len(target) - s < LANE_CHANGE_ROOM_M {
+        // A foot clamped to either end of the target would move the vehicle along the road.
+        if s <= 0.0 || d.abs() > 6.0 || road.len(target) - s < LANE_CHANGE_ROOM_M {
             continue;
         }
-        let ahead = leader_along(road, occ, (target, s, k), &[]).map(|(g, j)| Neighbour {
-            gap_m: g,
-            v: vehicles[j].v,
-            v_desired: vehicles[j].v_desired,
-        });
-        let behind = follower_on(occ, target, s, k).map(|(g, j)| Neighbour {
+        let ahead =
+            leader_along(road, (occ, routes), (target, s, k), &[]).map(|(g, j)| Neighbour {
+                gap_m: g,
+                v: vehicles[j].v,
+                v_desired: vehicles[j].v_desired,
+            });
+        let behind = follower_on(road, occ, (target, s), k).map(|(g, j)| Neighbour {
             gap_m: g,
             v: vehicles[j].v,
             v_desired: vehicles[j].v_desired,
@@ -676,10 +757,20 @@ fn lane_change_choice(
 
 /// Decides and counts down the stop before the next intersection.
 fn advance_stop(road: Road, v: &mut Vehicle, dt_s: f64, rng: &mut impl Rng) {
+    // Let go of the junction lanes once the tail has left the last of them.
+    if !v.held.is_empty()
+        && !road.is_intersection(v.lane)
+        && !v.held.contains(&v.lane)
+        && v.s_m >= VEHICLE_LENGTH_M / 2.0
+        && !holds_next(road, v)
+    {
+        v.held.clear();
+        v.stop = Stop::Undecided;
+    }
     match (next_intersection(road, v), v.stop) {
         (None, _) => {
-            if !road.is_intersection(v.lane) {
-                v.holds_intersection = false;
+            if !road.is_intersection(v.lane) && v.s_m >= VEHICLE_LENGTH_M / 2.0 {
+                v.held.clear();
             }
             v.stop = Stop::Undecided;
         }
@@ -710,15 +801,15 @@ fn advance_lane(road: Road, v: &mut Vehicle, rng: &mut impl Rng) {
     while v.s_m >= road.len(v.lane) {
         if v.route.is_empty() {
             v.alive = false;
-            v.holds_intersection = false;
+            v.held.clear();
             return;
         }
         v.s_m -= road.len(v.lane);
-        let was_intersection = road.is_intersection(v.lane);
         v.lane = v.route.remove(0);
-        if was_intersection && !road.is_intersection(v.lane) {
-            v.holds_intersection = false;
-            v.stop = Stop::Undecided;
+        // A junction lane entered without being held (the route grew after the grant, or the
+        // vehicle could not stop) is held from now on, so that others keep out of it.
+        if road.is_intersection(v.lane) && !v.held.contains(&v.lane) {
+            v.held.push(v.lane);
         }
         extend_route(road, v, rng);
     }

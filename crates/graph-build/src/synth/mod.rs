@@ -1,5 +1,14 @@
-//! The synthetic scenario generator: a random road network ([`road_network`]), traffic on it
-//! ([`traffic`]), and Argoverse 1 files for both, so the same readers load them.
+//! The synthetic scenario generator, in two traffic models that share the IDM ([`idm`]):
+//! - the grid families ([`Family::Default`], [`Family::LeaderEvent`]): a random road network
+//!   ([`road_network`]), traffic on it ([`traffic`]), and Argoverse 1 files for both;
+//! - the real-roads family ([`real_roads`]): traffic on the lane graph of any map
+//!   ([`lane_graph`], [`lane_traffic`]) with gap acceptance ([`gap_acceptance`]) and the real
+//!   tracks' artefacts ([`artefacts`]), on the real city maps.
+//!
+//! The grid families keep their own model, lane changes without gap acceptance and late/early
+//! tracks ([`assemble`]): their bytes are pinned by tests and committed results, and running them
+//! on the lane-graph model would change every scene. (The lane-graph model runs on their maps
+//! too: `real-roads` takes any Argoverse-layout map folder.)
 //!
 //! Output layout (the layout of `shared/data/argoverse1`):
 //! `OUT/forecasting/00000.csv ...` and `OUT/map_files/pruned_argoverse_SYN_<ID>_vector_map.xml`.

@@ -28,8 +28,9 @@
 //! 6. **AV**: a vehicle present at all 50 steps 5-50 m from the AGENT at the present (else the
 //!    nearest present one).
 //! 7. A draw in which two bodies touch at a recorded step (a corner of the real maps the traffic
-//!    rules do not cover: lanes that overlap without the map saying so) is discarded and drawn
-//!    again from the next attempt's seed; 2 of the first 60 draws on the test maps were.
+//!    rules do not cover: lanes that overlap without the map saying so), or without an AGENT, is
+//!    discarded and drawn again from the next attempt's seed; 1 of the 60 scenes of the tests'
+//!    maps had a draw discarded for touching bodies (`Truth::discarded_overlap`).
 //!
 //! The cooperative signal is the paper's: a transmitted path (from the future positions) reveals
 //! the successor chosen at a branch, a transmitted trajectory a leader's braking, stop or lane
@@ -80,6 +81,15 @@ const PARKED_CLEARANCE_M: f64 = 2.6;
 /// Scene draws tried before a seed is declared impossible on a map.
 const MAX_ATTEMPTS: u64 = 50;
 
+/// Why a draw of a scene was discarded.
+#[derive(Clone, Copy, Debug)]
+enum Discard {
+    /// No vehicle qualified as the AGENT (or too few were placed).
+    NoAgent,
+    /// Two bodies touched at a recorded step.
+    Overlap,
+}
+
 /// One city ready for simulation.
 #[derive(Debug)]
 struct CityRoads {
@@ -98,6 +108,10 @@ pub struct RealRoads {
 /// What a scene's simulation knew, for tests: per reported track (scene order), the truth.
 #[derive(Clone, Debug)]
 pub struct Truth {
+    /// Draws discarded before this one because no AGENT qualified.
+    pub discarded_no_agent: u64,
+    /// Draws discarded before this one because two bodies touched.
+    pub discarded_overlap: u64,
     /// Per track: positions (metres), speed (m/s), acceleration (m/s²) and heading (unit) per step.
     pub tracks: Vec<TrackTruth>,
 }
@@ -186,6 +200,7 @@ impl RealRoads {
 
     /// Scene `index` of data set `seed`, with its simulated truth.
     pub fn simulate_with_truth(&self, seed: u64, index: usize) -> Result<(Scene, Truth)> {
+        let (mut no_agent, mut overlap) = (0, 0);
         for attempt in 0..MAX_ATTEMPTS {
             let mut rng = ChaCha8Rng::seed_from_u64(crate::seeding::mix(&[
                 FAMILY_TAG,
@@ -194,8 +209,17 @@ impl RealRoads {
                 attempt,
             ]));
             let city = &self.cities[rng.random_range(0..self.cities.len())];
-            if let Some(found) = city.simulate(index, &mut rng) {
-                return Ok(found);
+            match city.simulate(index, &mut rng) {
+                Ok((scene, truth)) => {
+                    let truth = Truth {
+                        discarded_no_agent: no_agent,
+                        discarded_overlap: overlap,
+                        ..truth
+                    };
+                    return Ok((scene, truth));
+                }
+                Err(Discard::NoAgent) => no_agent += 1,
+                Err(Discard::Overlap) => overlap += 1,
             }
         }
         Err(Error::InvalidArgument {
@@ -244,8 +268,12 @@ impl CityRoads {
         }
     }
 
-    /// One draw of a scene; `None` when no AGENT qualifies (the caller draws again).
-    fn simulate(&self, index: usize, rng: &mut ChaCha8Rng) -> Option<(Scene, Truth)> {
+    /// One draw of a scene, or why it was discarded (the caller draws again).
+    fn simulate(
+        &self,
+        index: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> std::result::Result<(Scene, Truth), Discard> {
         let road = self.road();
         let u = rng.random::<f64>();
         let class = [0.35, 0.55, 0.75, 1.0].iter().position(|&c| u < c).unwrap();
@@ -254,7 +282,8 @@ impl CityRoads {
         } else {
             class
         };
-        let (lane, s) = pick_by_length(&self.anchors[class], &self.graph, rng)?;
+        let (lane, s) =
+            pick_by_length(&self.anchors[class], &self.graph, rng).ok_or(Discard::NoAgent)?;
         let centre = self.graph.point(&self.map, lane as usize, s, 0.0);
 
         // Lanes near the centre, by length.
@@ -294,7 +323,8 @@ impl CityRoads {
             {
                 continue;
             }
-            let standing = rng.random_bool(STANDING_P);
+            // A car standing in a junction would hold it for the whole scene.
+            let standing = rng.random_bool(STANDING_P) && !self.graph.junction[lane as usize];
             let v_desired = if standing {
                 0.0
             } else {
@@ -307,12 +337,12 @@ impl CityRoads {
                 if !lane_traffic::may_hold(road, &vehicle, &vehicles) {
                     continue;
                 }
-                lane_traffic::hold(&mut vehicle);
+                lane_traffic::hold(road, &mut vehicle);
             }
             vehicles.push(vehicle);
         }
         if vehicles.len() < 2 {
-            return None;
+            return Err(Discard::NoAgent);
         }
         lane_traffic::settle(road, &mut vehicles);
         for _ in 0..rng.random_range(WARM_UP_STEPS.0..=WARM_UP_STEPS.1) {
@@ -359,7 +389,7 @@ impl CityRoads {
                 .map(|t| t.present[step].then(|| (t.xy_m[step], t.heading[step])))
                 .collect();
             if overlap::any_overlap(&bodies) {
-                return None;
+                return Err(Discard::Overlap);
             }
         }
 
@@ -376,7 +406,7 @@ impl CityRoads {
             })
             .collect();
         if candidates.is_empty() {
-            return None;
+            return Err(Discard::NoAgent);
         }
         let u = rng.random::<f64>();
         let wanted: &dyn Fn(usize) -> bool = if u < 0.35 {
@@ -420,7 +450,8 @@ impl CityRoads {
                 .min_by(|&a, &b| {
                     dist(tracks[a].xy_m[NOW_STEP], here)
                         .total_cmp(&dist(tracks[b].xy_m[NOW_STEP], here))
-                })?
+                })
+                .ok_or(Discard::NoAgent)?
         } else {
             near_agent[rng.random_range(0..near_agent.len())]
         };
@@ -491,7 +522,14 @@ impl CityRoads {
                 ..tracks[k].clone()
             })
             .collect();
-        Some((scene, Truth { tracks }))
+        Ok((
+            scene,
+            Truth {
+                discarded_no_agent: 0,
+                discarded_overlap: 0,
+                tracks,
+            },
+        ))
     }
 }
 

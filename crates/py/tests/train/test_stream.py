@@ -4,6 +4,7 @@ mixed draws, and clear errors for the arguments that do not go together."""
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 from typing import List
 
@@ -52,6 +53,16 @@ def test_every_epoch_brings_new_scenes_and_a_sample_depends_on_its_index_only() 
 def test_a_grid_family_streams_too() -> None:
     ds = SyntheticStream(family="default", generator_seed=5, samples_per_epoch=3)
     assert ds[0]["city"] == "SYN"
+    with pytest.raises(ArgumentError, match="cities"):
+        SyntheticStream(family="default", cities=["PIT"], samples_per_epoch=3)
+
+
+def test_a_stream_pickles_into_spawned_workers() -> None:
+    ds = SyntheticStream(maps=MAPS, generator_seed=3, samples_per_epoch=5)
+    ds.set_epoch(2)
+    back = pickle.loads(pickle.dumps(ds))
+    assert back.epoch == 2 and len(back) == 5
+    assert _same(back[4], ds[4])
 
 
 def test_resume_is_bit_identical_and_workers_train_the_same(tmp_path: Path) -> None:
@@ -81,15 +92,18 @@ def test_mixed_draws_give_half_the_samples_a_table_configuration() -> None:
 
 
 def test_arguments_that_do_not_go_together_fail_before_training(tmp_path: Path) -> None:
+    rr = STREAM[:4]  # --family real-roads --maps MAPS
+    missing = str(tmp_path / "none")
     cases = [
         (["--family", "real-roads", "--synthetic-stream", "8"], DataError, "--maps"),
         ([*STREAM, "--val-split", "0.2"], TrainSetupError, "--val-split"),
         (["--synthetic-stream", "8", "--maps", str(MAPS)], DataError, "makes its own map"),
         ([*STREAM, "--synthetic", "8"], DataError, "--synthetic-stream"),
-        (["--family", "real-roads", "--maps", str(MAPS), "--synthetic-stream", "0"], DataError, ">= 1"),
-        ([*STREAM[:2], "--maps", str(tmp_path / "none"), "--synthetic-stream", "8"], DataError, "no such folder"),
+        ([*rr, "--synthetic-stream", "0"], DataError, ">= 1"),
+        ([*rr, "--synthetic-stream", "2"], TrainSetupError, "a stream of 2 per epoch"),
+        ([*STREAM[:2], "--maps", missing, "--synthetic-stream", "8"], DataError, "no such"),
         ([*STREAM, "--baseline", "--train-draws", "mixed"], DataError, "Baseline"),
-    ]  # fmt: skip
+    ]
     for argv, error, needle in cases:
         full = ["--preset", "tiny", *argv, "--out", str(tmp_path / "o"), "--no-progress"]
         with pytest.raises(error, match=needle):

@@ -42,14 +42,17 @@ REAL_ROADS = "real-roads"
 
 def _maps_key(maps: Optional[PathLike]) -> Optional[Dict[str, Any]]:
     """The map folder of a real-roads set as it enters the key: its absolute path and its map
-    files' names and sizes (another folder, or an edited map, is another data set)."""
+    files' names, sizes and modification times (another folder, or an edited map, is another
+    data set)."""
     if maps is None:
         return None
     folder = Path(maps).resolve()
     if not folder.is_dir():
         raise DataIOError(f"maps {maps}: no such folder")
     # Lists, not tuples: the key is compared with its JSON round trip (the marker file).
-    files = sorted([p.name, p.stat().st_size] for p in folder.glob("*_vector_map.xml"))
+    files = sorted(
+        [p.name, p.stat().st_size, p.stat().st_mtime_ns] for p in folder.glob("*_vector_map.xml")
+    )
     return {"folder": os.fspath(folder), "files": files}
 
 

@@ -347,8 +347,13 @@ def prepare(argv: Optional[Sequence[str]] = None) -> RunSpec:
             f"--batch-size {a['batch_size']} is not a multiple of the {d.world} ranks"
         )
     if len(train_indices) < a["batch_size"]:
+        source = (
+            f"a stream of {len(train_indices)} per epoch"
+            if train_folder.stream is not None
+            else train_folder.scenes
+        )
         raise TrainSetupError(
-            f"{len(train_indices)} training scenes ({train_folder.scenes}) are fewer than one "
+            f"{len(train_indices)} training scenes ({source}) are fewer than one "
             f"batch of {a['batch_size']}"
         )
     # Maps are read now, so that a broken map folder fails here and not at the first batch.

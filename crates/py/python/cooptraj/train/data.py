@@ -99,7 +99,8 @@ class SceneFolder:
                 raise DataError(f"{flag}maps {maps}: no such folder")
         elif maps is not None and data is None:
             raise DataError(
-                f"{flag}maps is for {flag}data or {flag}family real-roads; {family!r} makes its own map"
+                f"{flag}maps is for {flag}data or {flag}family real-roads; {family!r} makes "
+                "its own map"
             )
         if stream is not None:
             if stream < 1:
