@@ -294,6 +294,15 @@ fn holds_next(road: Road, v: &Vehicle) -> bool {
 /// Vehicles per lane, sorted by arc length: `(s, index)`.
 type Occupancy = std::collections::HashMap<u32, Vec<(f64, usize)>, foldhash::fast::FixedState>;
 
+/// Every vehicle's position and heading, and their indices sorted by x (then index).
+fn bodies(road: Road, vehicles: &[Vehicle]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<usize>) {
+    let pos: Vec<[f64; 2]> = vehicles.iter().map(|v| road.position(v)).collect();
+    let head: Vec<[f64; 2]> = vehicles.iter().map(|v| road.heading(v)).collect();
+    let mut by_x: Vec<usize> = (0..vehicles.len()).collect();
+    by_x.sort_by(|&a, &b| pos[a][0].total_cmp(&pos[b][0]).then(a.cmp(&b)));
+    (pos, head, by_x)
+}
+
 /// Every vehicle's route, copied (the step changes the vehicles while it reads them).
 fn routes_of(vehicles: &[Vehicle]) -> Vec<Vec<u32>> {
     vehicles.iter().map(|v| v.route.clone()).collect()
@@ -511,12 +520,8 @@ fn corridor_leader(
 /// route or in its corridor), or before an intersection it does not hold, at the comfortable
 /// deceleration, 2 m short of it.
 pub fn settle(road: Road, vehicles: &mut [Vehicle]) {
-    let occ = occupancy(vehicles);
-    let routes = routes_of(vehicles);
-    let pos: Vec<[f64; 2]> = vehicles.iter().map(|v| road.position(v)).collect();
-    let head: Vec<[f64; 2]> = vehicles.iter().map(|v| road.heading(v)).collect();
-    let mut by_x: Vec<usize> = (0..vehicles.len()).collect();
-    by_x.sort_by(|&a, &b| pos[a][0].total_cmp(&pos[b][0]).then(a.cmp(&b)));
+    let (occ, routes) = (occupancy(vehicles), routes_of(vehicles));
+    let (pos, head, by_x) = bodies(road, vehicles);
     let caps: Vec<f64> = (0..vehicles.len())
         .map(|k| {
             let v = &vehicles[k];
@@ -551,12 +556,8 @@ pub fn advance(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl R
 /// probabilities are per [`DT_S`] and scale with it).
 fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
     let scale = dt_s / DT_S;
-    let occ = occupancy(vehicles);
-    let routes = routes_of(vehicles);
-    let pos: Vec<[f64; 2]> = vehicles.iter().map(|v| road.position(v)).collect();
-    let head: Vec<[f64; 2]> = vehicles.iter().map(|v| road.heading(v)).collect();
-    let mut by_x: Vec<usize> = (0..vehicles.len()).collect();
-    by_x.sort_by(|&a, &b| pos[a][0].total_cmp(&pos[b][0]).then(a.cmp(&b)));
+    let (occ, routes) = (occupancy(vehicles), routes_of(vehicles));
+    let (pos, head, by_x) = bodies(road, vehicles);
 
     let leads: Vec<Option<(f64, usize)>> = (0..vehicles.len())
         .map(|k| {

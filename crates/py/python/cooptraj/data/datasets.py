@@ -38,6 +38,33 @@ def _with_numpy_strings(arrays: Dict[str, Any]) -> Dict[str, Any]:
     return arrays
 
 
+_DRAW_KEYS = ("mode", "seed", "theta_gt", "theta_type", "theta_aoi", "beta")
+
+
+def _draw_args(
+    mode: str,
+    seed: int,
+    theta_gt: Optional[float],
+    theta_type: Optional[float],
+    theta_aoi: bool,
+    beta: Optional[float],
+) -> Dict[str, Any]:
+    """The cooperative-draw arguments of a dataset, normalised as the native class takes them."""
+    return dict(
+        mode=mode,
+        seed=int(seed),
+        theta_gt=theta_gt,
+        theta_type=theta_type,
+        theta_aoi=bool(theta_aoi),
+        beta=beta,
+    )
+
+
+def _draws_of(args: Mapping[str, Any]) -> List[Any]:
+    """The draw arguments of ``args`` in the native constructors' order."""
+    return [args[k] for k in _DRAW_KEYS]
+
+
 class ArgoverseDataset:
     """Argoverse 1.1 forecasting scenes as graphs, built from the CSVs on every access.
 
@@ -79,27 +106,13 @@ class ArgoverseDataset:
         self._args = dict(
             root=os.fspath(root),
             map_dir=os.fspath(map_dir),
-            mode=mode,
-            seed=int(seed),
-            theta_gt=theta_gt,
-            theta_type=theta_type,
-            theta_aoi=bool(theta_aoi),
-            beta=beta,
+            **_draw_args(mode, seed, theta_gt, theta_type, theta_aoi, beta),
         )
         self._native = self._open(0)
 
     def _open(self, epoch: int) -> _native.Dataset:
         a = self._args
-        native = _native.Dataset(
-            a["root"],
-            a["map_dir"],
-            a["mode"],
-            a["seed"],
-            a["theta_gt"],
-            a["theta_type"],
-            a["theta_aoi"],
-            a["beta"],
-        )
+        native = _native.Dataset(a["root"], a["map_dir"], *_draws_of(a))
         native.epoch = epoch
         return native
 
@@ -336,12 +349,7 @@ class SyntheticStream(ArgoverseDataset):
             cities=[str(c) for c in cities],
             generator_seed=int(generator_seed),
             samples_per_epoch=int(samples_per_epoch),
-            mode=mode,
-            seed=int(seed),
-            theta_gt=theta_gt,
-            theta_type=theta_type,
-            theta_aoi=bool(theta_aoi),
-            beta=beta,
+            **_draw_args(mode, seed, theta_gt, theta_type, theta_aoi, beta),
         )
         self._native = self._open(0)
 
@@ -353,12 +361,7 @@ class SyntheticStream(ArgoverseDataset):
             a["cities"],
             a["generator_seed"],
             a["samples_per_epoch"],
-            a["mode"],
-            a["seed"],
-            a["theta_gt"],
-            a["theta_type"],
-            a["theta_aoi"],
-            a["beta"],
+            *_draws_of(a),
         )
         native.epoch = epoch
         return native

@@ -198,8 +198,8 @@ def _generate_cached(
         tempfile.mkdtemp(prefix=f".{final.name}{_TMP_INFIX}{_host()}-{os.getpid()}-", dir=cache)
     )
     try:
-        map_dir = None if maps is None else os.fspath(maps)
-        written = _native.synth(os.fspath(tmp), scenes, generator_seed, family, map_dir)
+        on_maps = () if maps is None else (os.fspath(maps),)
+        written = _native.synth(os.fspath(tmp), scenes, generator_seed, family, *on_maps)
         if written != scenes:
             raise DataIOError(f"{tmp}: the generator wrote {written} of {scenes} scenes")
         (tmp / _SYNTH_MARKER).write_text(json.dumps(key))
