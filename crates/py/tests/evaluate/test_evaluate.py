@@ -267,6 +267,22 @@ def test_leader_event_family_is_evaluated_and_recorded(
     assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:] if r[c] != "")
 
 
+def test_real_roads_family_is_evaluated_on_its_map_folder(
+    ckpt: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("COOPTRAJ_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "out"
+    args = [str(ckpt), "--synthetic", "2", "--generator-seed", "4", "--family", "real-roads"]
+    args += ["--threads", "1", "--out", str(out), "--no-sweeps", "--plot-scenes", "0"]
+    with pytest.raises(SystemExit):  # real-roads needs its map folder
+        main(args)
+    assert main([*args, "--maps", str(MAPS)]) == 0
+    info = json.loads((out / "eval.json").read_text())
+    assert info["family"] == "real-roads" and info["synthetic"] == 2
+    rows = _read_csv(out / "table.csv")
+    assert all(math.isfinite(float(r[c])) for r in rows for c in COLUMNS[1:] if r[c] != "")
+
+
 def test_device_cuda_without_cuda_exits_1_naming_it(
     ckpt: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
