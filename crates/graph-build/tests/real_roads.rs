@@ -403,7 +403,7 @@ fn others_are_reported_only_near_the_av() {
 
 #[test]
 fn the_full_city_maps_of_the_shared_data_set() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let Some(dir) = shared_data::argoverse1(&root, "skipping real-roads on the full city maps")
     else {
         return;
