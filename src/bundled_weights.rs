@@ -96,10 +96,10 @@ impl Weights {
         if self.bundled {
             line.push_str(
                 "; the bundled small network was trained on synthetic scenes only. On the 69 real \
-                 Argoverse scenes of docs/results.md its single best guess is no better than a \
-                 constant-velocity extrapolation (minFDE@1 7.6 m, about 5 m at K = 6) and \
-                 cooperative information does not help there: pass --weights (or set \
-                 COOPTRAJ_WEIGHTS) for a network trained on your data",
+                 Argoverse scenes of docs/results.md it is worse than predictors with no \
+                 learning: minFDE@6 5.1 m against a lane follower's 3.4 m, and its single best \
+                 guess 7.6 m against a constant-velocity extrapolation's 5.7 m; pass --weights \
+                 (or set COOPTRAJ_WEIGHTS) for a network trained on your data",
             );
         }
         line
