@@ -267,7 +267,8 @@ fn segment_at(arc: &[f64], s: f64) -> usize {
 }
 
 /// The largest curvature of a polyline, 1/m: the heading change over each window of at least
-/// [`CURVATURE_WINDOW_M`] of arc, divided by its length (over the whole lane when it is shorter).
+/// [`CURVATURE_WINDOW_M`] of arc, divided by its length (a lane shorter than that: its whole
+/// heading change over the window).
 fn max_curvature(pts: &[[f64; 2]], arc: &[f64]) -> f64 {
     // Segments of zero length have no heading: leave them out.
     let segs: Vec<usize> = (0..pts.len() - 1)
@@ -294,7 +295,8 @@ fn max_curvature(pts: &[[f64; 2]], arc: &[f64]) -> f64 {
     // A lane too short for one window: its whole heading change over its whole length.
     if !any_window && segs.len() >= 2 {
         let (i, j) = (segs[0], segs[segs.len() - 1]);
-        let span = ((arc[j] + arc[j + 1] - arc[i] - arc[i + 1]) / 2.0).max(1e-6);
+        // Over at least the window: a kink in a short lane is not a tight curve.
+        let span = ((arc[j] + arc[j + 1] - arc[i] - arc[i + 1]) / 2.0).max(CURVATURE_WINDOW_M);
         best = turn(i, j) / span;
     }
     best

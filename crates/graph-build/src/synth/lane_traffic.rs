@@ -435,8 +435,13 @@ fn corridor_leader(
     let on_my_lane = |i: usize, j: usize| -> bool {
         let v = &vehicles[i];
         let reach = CORRIDOR_HALF_WIDTH_M + VEHICLE_WIDTH_M / 2.0;
+        let mut ahead = road.len(v.lane) - v.s_m;
         std::iter::once(v.lane)
-            .chain(v.route.first().copied())
+            .chain(v.route.iter().copied().take_while(|&l| {
+                let within = ahead <= CORRIDOR_AHEAD_M + VEHICLE_LENGTH_M;
+                ahead += road.len(l);
+                within
+            }))
             .any(|l| {
                 let (_, d) = road.graph.project(road.map, l as usize, pos[j]);
                 (d - v.offset_m).abs() <= reach
@@ -572,11 +577,22 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
     let mut requests: Vec<usize> = (0..vehicles.len())
         .filter(|&k| {
             let v = &vehicles[k];
+            // A standing car never asks (it would hold the junction for good); a vehicle asks
+            // only when its leader is past the junction with a car's room behind it, or moving,
+            // so that it is not let into a junction it cannot leave.
             v.alive
+                && v.v_desired > 0.0
                 && !holds_next(road, v)
                 && matches!(v.stop, Stop::Through | Stop::Waited)
-                && next_intersection(road, v).is_some_and(|(d, _)| {
-                    d <= approach_m(v.v) && leads[k].is_none_or(|(g, _)| g > d)
+                && next_intersection(road, v).is_some_and(|(d, at)| {
+                    let run: f64 = v.route[at..]
+                        .iter()
+                        .take_while(|&&l| road.is_intersection(l))
+                        .map(|&l| road.len(l))
+                        .sum();
+                    let room = d + run + VEHICLE_LENGTH_M + IDM_JAM_GAP_M;
+                    d <= approach_m(v.v)
+                        && leads[k].is_none_or(|(g, j)| g > room || (g > d && vehicles[j].v > 1.0))
                 })
         })
         .collect();
@@ -678,7 +694,9 @@ fn step(road: Road, vehicles: &mut [Vehicle], dt_s: f64, rng: &mut impl Rng) {
                 v.offset_m = v.offset0_m * (0.5 + 0.5 * (std::f64::consts::PI * progress).cos());
             }
         }
-        advance_stop(road, v, dt_s, rng);
+        if v.v_desired > 0.0 {
+            advance_stop(road, v, dt_s, rng);
+        }
         advance_lane(road, v, rng);
     }
 }
@@ -758,15 +776,11 @@ fn lane_change_choice(
 
 /// Decides and counts down the stop before the next intersection.
 fn advance_stop(road: Road, v: &mut Vehicle, dt_s: f64, rng: &mut impl Rng) {
-    // Let go of the junction lanes once the tail has left the last of them.
-    if !v.held.is_empty()
-        && !road.is_intersection(v.lane)
-        && !v.held.contains(&v.lane)
-        && v.s_m >= VEHICLE_LENGTH_M / 2.0
-        && !holds_next(road, v)
-    {
-        v.held.clear();
-        v.stop = Stop::Undecided;
+    // Let go of the junction lanes behind once the tail has left them (those still ahead on
+    // the route stay held).
+    if !v.held.is_empty() && !road.is_intersection(v.lane) && v.s_m >= VEHICLE_LENGTH_M / 2.0 {
+        let route = &v.route;
+        v.held.retain(|l| route.contains(l));
     }
     match (next_intersection(road, v), v.stop) {
         (None, _) => {
@@ -812,6 +826,73 @@ fn advance_lane(road: Road, v: &mut Vehicle, rng: &mut impl Rng) {
         if road.is_intersection(v.lane) && !v.held.contains(&v.lane) {
             v.held.push(v.lane);
         }
+        if road.is_intersection(v.lane) {
+            v.stop = Stop::Undecided; // the next junction gets a decision of its own
+        }
         extend_route(road, v, rng);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::{LaneRecord, TurnDirection};
+    use crate::scene::City;
+    use rand::SeedableRng;
+
+    fn lane(id: u64, pts: Vec<[f64; 2]>, junction: bool, next: &[u64]) -> LaneRecord {
+        LaneRecord {
+            id,
+            centerline_m: pts,
+            turn: TurnDirection::None,
+            is_intersection: junction,
+            successors: next.to_vec(),
+            ..LaneRecord::default()
+        }
+    }
+
+    /// West-to-east 1 -> 2 (junction) -> 3, and south-to-north 4 -> 5 (junction, crossing 2).
+    fn crossing() -> (LaneMap, LaneGraph) {
+        let map = LaneMap::from_lanes(
+            City("T".into()),
+            "t".into(),
+            &[
+                lane(1, vec![[0.0, 0.0], [50.0, 0.0]], false, &[2]),
+                lane(2, vec![[50.0, 0.0], [70.0, 0.0]], true, &[3]),
+                lane(3, vec![[70.0, 0.0], [200.0, 0.0]], false, &[]),
+                lane(4, vec![[60.0, -60.0], [60.0, -10.0]], false, &[5]),
+                lane(5, vec![[60.0, -10.0], [60.0, 10.0]], true, &[]),
+            ],
+        );
+        let graph = LaneGraph::new(&map);
+        (map, graph)
+    }
+
+    #[test]
+    fn a_junction_is_held_while_crossed_and_let_go_after_and_a_standing_car_never_holds() {
+        let (map, graph) = crossing();
+        let road = Road { map: &map, graph: &graph };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut vehicles = vec![
+            place(road, (0, 10.0), (10.0, 12.0), &mut rng),
+            // Standing 4 m before the crossing junction: it must never take it.
+            place(road, (3, 46.0), (0.0, 0.0), &mut rng),
+        ];
+        let (mut held_on_junction, mut crossed) = (false, false);
+        for _ in 0..300 {
+            advance(road, &mut vehicles, DT_S, &mut rng);
+            let (mover, standing) = (&vehicles[0], &vehicles[1]);
+            assert!(standing.held.is_empty(), "a standing car holds {:?}", standing.held);
+            assert_eq!((standing.lane, standing.s_m), (3, 46.0));
+            if mover.alive && mover.lane == 1 {
+                held_on_junction |= mover.held == [1];
+                assert_eq!(mover.held, [1], "on the junction, it holds exactly it");
+            }
+            if mover.alive && mover.lane == 2 && mover.s_m >= VEHICLE_LENGTH_M / 2.0 {
+                assert!(mover.held.is_empty(), "its tail has left: {:?}", mover.held);
+                crossed = true;
+            }
+        }
+        assert!(held_on_junction && crossed);
     }
 }
