@@ -871,7 +871,10 @@ mod tests {
     #[test]
     fn a_junction_is_held_while_crossed_and_let_go_after_and_a_standing_car_never_holds() {
         let (map, graph) = crossing();
-        let road = Road { map: &map, graph: &graph };
+        let road = Road {
+            map: &map,
+            graph: &graph,
+        };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
         let mut vehicles = vec![
             place(road, (0, 10.0), (10.0, 12.0), &mut rng),
@@ -882,7 +885,11 @@ mod tests {
         for _ in 0..300 {
             advance(road, &mut vehicles, DT_S, &mut rng);
             let (mover, standing) = (&vehicles[0], &vehicles[1]);
-            assert!(standing.held.is_empty(), "a standing car holds {:?}", standing.held);
+            assert!(
+                standing.held.is_empty(),
+                "a standing car holds {:?}",
+                standing.held
+            );
             assert_eq!((standing.lane, standing.s_m), (3, 46.0));
             if mover.alive && mover.lane == 1 {
                 held_on_junction |= mover.held == [1];
