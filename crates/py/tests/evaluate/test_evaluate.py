@@ -19,6 +19,7 @@ import pytest
 import torch
 from conftest import MAPS, REPO, SCENES
 from cooptraj.evaluate import main
+from cooptraj.evaluate.scene_choice import scenes_to_plot
 from cooptraj.nn import CoopTrajNet, config_from_preset
 from cooptraj.train.checkpoint import load_model, save_checkpoint
 
@@ -174,6 +175,30 @@ def test_scene_plots_are_pngs(table_run: Path) -> None:
         data = (table_run / p).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 10_000
     assert not list(table_run.glob(".*tmp*")), "a temporary file was left behind"
+
+
+def test_plot_order_worst_plots_the_scenes_of_largest_minfde6_at_i(
+    table_run: Path, ckpt: Path, tmp_path: Path
+) -> None:
+    rows = _read_csv(table_run / "per_scene.csv")
+    worst = sorted(rows, key=lambda r: -float(r["I minFDE@6"]))[:2]
+    args = _args(ckpt, tmp_path, "--no-sweeps", "--no-training-free", "--plot-scenes", "2")
+    assert main([*args, "--plot-order", "worst"]) == 0
+    plots = sorted(p.name for p in tmp_path.glob("scene_*.png"))
+    assert plots == sorted(f"scene_{r['scene']}.png" for r in worst)
+
+
+def test_scenes_to_plot_picks_first_or_worst_with_ties_in_order() -> None:
+    names = ["a", "b", "c", "d"]
+    fde = np.array([1.0, 3.0, 2.0, 3.0])
+    assert scenes_to_plot(names, fde, 2, "first") == ["a", "b"]
+    assert scenes_to_plot(names, fde, 3, "worst") == ["b", "d", "c"]
+    assert scenes_to_plot(names, fde, 9, "worst") == ["b", "d", "c", "a"]
+    assert scenes_to_plot(names, fde, 0, "worst") == []
+    with pytest.raises(ValueError, match="plot order 'best'"):
+        scenes_to_plot(names, fde, 1, "best")
+    with pytest.raises(ValueError, match="3 minFDE@6 values for 4 scenes"):
+        scenes_to_plot(names, fde[:3], 1, "worst")
 
 
 def test_sweeps_cover_the_spec_grids(ckpt: Path, tmp_path: Path) -> None:

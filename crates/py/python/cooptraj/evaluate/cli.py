@@ -7,8 +7,9 @@ metrics count each scene's AOI if all 30 of its future steps are observed
 (:func:`cooptraj.nn.metrics.aoi_errors`). Outputs (in ``--out``): ``table.csv`` (MR as a
 fraction), ``table.md``, ``per_scene.csv`` (each counted scene's AOI errors under every table
 configuration, for analyses of subsets of scenes; :mod:`cooptraj.evaluate.tables`),
-``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and ``scene_<name>.png``,
-each written atomically.
+``eval.json``, ``sweep_theta.{csv,png}``, ``sweep_beta.{csv,png}`` and ``scene_<name>.png``
+(``--plot-scenes N`` scenes: the first N counted, or with ``--plot-order worst`` the N of largest
+minFDE@6 at configuration I), each written atomically.
 
 Beside Table I, two predictors that need no weights (:mod:`cooptraj.evaluate.baselines`):
 constant velocity (``const-velocity``, K = 1) and a lane follower (``lane-follower``, K = 6 and
@@ -40,6 +41,7 @@ from .configs import (
     EvalConfig,
     config_by_name,
 )
+from .scene_choice import PLOT_ORDERS, scenes_to_plot
 from .tables import (
     baseline_gaps,
     format_gaps,
@@ -110,7 +112,14 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
         type=int,
         default=3,
         metavar="N",
-        help="scene plots of the first N counted scenes (default 3; 0: none)",
+        help="scene plots of N counted scenes (default 3; 0: none), chosen by --plot-order",
+    )
+    p.add_argument(
+        "--plot-order",
+        choices=PLOT_ORDERS,
+        default="first",
+        help="which scenes --plot-scenes plots: the first N counted, or the N worst (the largest "
+        "minFDE@6 at configuration I, ties by order; default first)",
     )
     p.add_argument(
         "--plot-config",
@@ -314,7 +323,8 @@ def _run_loaded(
         coop_config = config_by_name(args.plot_config)
         coop_ds = source.dataset(coop_config, args.seed)
         index_of = {Path(p).stem: i for i, p in enumerate(plain_ds.scene_paths)}
-        for name in plain.scene_names[: args.plot_scenes]:
+        fde6 = plain.k6.fde.cpu().numpy()
+        for name in scenes_to_plot(plain.scene_names, fde6, args.plot_scenes, args.plot_order):
             i = index_of[name]
             coop_sample = coop_ds.batch([i], threads)
             coop = aoi_best_prediction(models["model"], coop_sample)

@@ -1,0 +1,62 @@
+"""``tools/compare_models.py``: paired gaps of two models' ``per_scene.csv`` on hand-made files."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+from typing import Sequence
+
+import pytest
+from conftest import REPO
+
+TOOL = REPO / "tools" / "compare_models.py"
+spec = importlib.util.spec_from_file_location("compare_models", TOOL)
+assert spec is not None and spec.loader is not None
+compare_models = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(compare_models)
+
+HEADER = "scene,I minFDE@6,I minFDE@1,lane-follower minFDE@6"
+
+
+def _write(path: Path, rows: Sequence[str], header: str = HEADER) -> Path:
+    path.write_text("\n".join([header, *rows]) + "\n")
+    return path
+
+
+def test_gaps_shares_and_verdicts_match_a_hand_computation(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # I minFDE@6: A - B = -1, -2, -3 (mean -2, sd 1, half 1.96 / sqrt 3); I minFDE@1 equal.
+    a = _write(tmp_path / "a.csv", ["1,1.0,5.0,9.0", "2,2.0,6.0,9.0", "3,3.0,7.0,9.0"])
+    b = _write(tmp_path / "b.csv", ["1,2.0,5.0,1.0", "2,4.0,6.0,1.0", "3,6.0,7.0,1.0"])
+    out = tmp_path / "cmp.md"
+    assert compare_models.main([str(a), str(b), "--names", "new,old", "--out", str(out)]) == 0
+    rows = compare_models.compare(
+        compare_models.read_per_scene(a), compare_models.read_per_scene(b), (a, b)
+    )
+    assert [(r["config"], r["metric"]) for r in rows] == [("I", "minFDE@6"), ("I", "minFDE@1")]
+    fde6, fde1 = rows
+    assert (fde6["a"], fde6["b"], fde6["gap"]) == (2.0, 4.0, -2.0)
+    assert fde6["half"] == pytest.approx(1.96 / math.sqrt(3))
+    assert (fde6["a_better_share"], fde6["verdict"]) == (1.0, "A better")
+    assert (fde1["gap"], fde1["a_better_share"], fde1["verdict"]) == (0.0, 0.0, "within noise")
+    text = out.read_text()
+    assert text == capsys.readouterr().out
+    assert "| I | minFDE@6 | 2.000 | 4.000 | -2.000 ± 1.132 | 100 % | new better |" in text
+    assert "lane-follower" not in text  # the training-free columns are not compared
+
+
+def test_other_scenes_or_bad_values_are_errors_naming_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a = _write(tmp_path / "a.csv", ["1,1.0,5.0,9.0", "2,2.0,6.0,9.0"])
+    b = _write(tmp_path / "b.csv", ["1,1.0,5.0,9.0", "7,2.0,6.0,9.0"])
+    assert compare_models.main([str(a), str(b)]) == 1
+    err = capsys.readouterr().err
+    assert str(a) in err and "different scenes (scenes in one only: 2, 7)" in err
+    bad = _write(tmp_path / "bad.csv", ["1,nan,5.0,9.0", "2,2.0,6.0,9.0"])
+    assert compare_models.main([str(a), str(bad)]) == 1
+    assert f"{bad}: column 'I minFDE@6' holds NaN or inf" in capsys.readouterr().err
+    assert compare_models.main([str(a), str(tmp_path / "none.csv")]) == 1
+    assert "none.csv" in capsys.readouterr().err
