@@ -57,7 +57,11 @@ impl TrainedOn {
                 family: family_of(config),
             });
         }
-        if config.get("synthetic_stream").and_then(|v| v.as_u64()).is_some() {
+        if config
+            .get("synthetic_stream")
+            .and_then(|v| v.as_u64())
+            .is_some()
+        {
             return Some(Self::Stream {
                 samples: training.get("samples_seen").and_then(|v| v.as_u64()),
                 seed: seed()?,
