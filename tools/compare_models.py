@@ -7,9 +7,11 @@ For each: the mean of A, the mean of B, the paired gap A - B with its 95 % inter
 training-free columns (constant velocity, lane follower) are left out: both files hold the same
 values there, and ``baselines.md`` already pairs each configuration with them.
 
-The two files must cover the same scenes in the same order (both evaluations of one ``--data``
-folder or one ``--synthetic N --generator-seed S`` set, with the same ``--seed``); anything else
-is an error naming the file.
+The two files must cover the same scenes in the same order, and where an ``eval.json`` lies
+beside each, both must have evaluated the same set with the same cooperative draws (its
+``data``, ``synthetic``, ``generator_seed``, ``family`` and ``seed``); otherwise it is an error
+naming the files. A configuration that only one file holds (a Baseline, say) is named in a note
+under the table, not compared. At least two scenes are needed for an interval.
 
     python tools/compare_models.py A/per_scene.csv B/per_scene.csv --names new,bundled \
         [--out compare.md]
@@ -18,73 +20,68 @@ is an error naming the file.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
-import numpy as np
 from cooptraj.paired_interval import paired_interval
+from cooptraj.per_scene_file import PerScene, read_eval_json, read_per_scene
 
 #: The per-scene metrics compared, as ``per_scene.csv`` names them.
 METRICS = ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
 #: Configurations of ``per_scene.csv`` that need no weights: not compared.
 TRAINING_FREE = ("const-velocity", "lane-follower")
+#: The ``eval.json`` entries that say which scenes and draws were evaluated.
+SAME_SET_KEYS = ("data", "synthetic", "generator_seed", "family", "seed")
 
 
-def read_per_scene(path: Path) -> Tuple[List[str], Dict[str, np.ndarray]]:
-    """The scene names and every column (float, m) of one ``per_scene.csv``."""
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        raise ValueError(f"{path}: {e.strerror or e}") from None
-    if not rows or "scene" not in rows[0]:
-        raise ValueError(f"{path}: not a per_scene.csv (no rows, or no 'scene' column)")
-    columns: Dict[str, np.ndarray] = {}
-    for col in rows[0]:
-        if col == "scene":
-            continue
-        try:
-            columns[col] = np.array([float(r[col]) for r in rows])
-        except (TypeError, ValueError):
-            raise ValueError(f"{path}: column {col!r} holds a value that is not a number") from None
-        if not np.isfinite(columns[col]).all():
-            raise ValueError(f"{path}: column {col!r} holds NaN or inf")
-    return [r["scene"] for r in rows], columns
-
-
-def configs_of(columns: Dict[str, np.ndarray]) -> List[str]:
+def configs_of(table: PerScene) -> List[str]:
     """The model configurations of a file, in its column order."""
     seen: List[str] = []
-    for col in columns:
+    for col in table.columns:
         name = col.rsplit(" ", 1)[0]
         if name not in seen and name not in TRAINING_FREE:
             seen.append(name)
     return seen
 
 
-def compare(
-    a: Tuple[List[str], Dict[str, np.ndarray]],
-    b: Tuple[List[str], Dict[str, np.ndarray]],
-    paths: Tuple[Path, Path],
-) -> List[Dict[str, object]]:
-    """One row per (configuration, metric) that both files hold."""
-    (names_a, cols_a), (names_b, cols_b) = a, b
-    if names_a != names_b:
-        only = sorted(set(names_a) ^ set(names_b))
+def check_same_set(a: PerScene, b: PerScene) -> None:
+    """Raises ``ValueError`` unless ``a`` and ``b`` hold the same scenes, in one order, and
+    their ``eval.json`` files (where both exist) agree on the set and the draws."""
+    if a.scenes != b.scenes:
+        only = sorted(set(a.scenes) ^ set(b.scenes))
         why = f"scenes in one only: {', '.join(only[:5])}" if only else "another scene order"
-        raise ValueError(f"{paths[0]} and {paths[1]} cover different scenes ({why})")
-    shared = [c for c in configs_of(cols_a) if c in configs_of(cols_b)]
+        raise ValueError(f"{a.path} and {b.path} cover different scenes ({why})")
+    if len(a.scenes) < 2:
+        raise ValueError(f"{a.path}: one scene gives no paired interval; need at least two")
+    info_a, info_b = read_eval_json(a.path), read_eval_json(b.path)
+    if info_a is None or info_b is None:
+        return
+    for key in SAME_SET_KEYS:
+        if info_a.get(key) != info_b.get(key):
+            raise ValueError(
+                f"{a.path} and {b.path} were evaluated differently: eval.json {key!r} is "
+                f"{info_a.get(key)!r} against {info_b.get(key)!r}"
+            )
+
+
+def compare(a: PerScene, b: PerScene) -> Tuple[List[Dict[str, object]], List[Tuple[str, str]]]:
+    """One row per (configuration, metric) that both files hold, and (configuration, "A" or
+    "B") for each configuration only one of them holds."""
+    check_same_set(a, b)
+    configs_a, configs_b = configs_of(a), configs_of(b)
+    shared = [c for c in configs_a if c in configs_b]
     if not shared:
-        raise ValueError(f"{paths[0]} and {paths[1]} share no configuration")
+        raise ValueError(f"{a.path} and {b.path} share no configuration")
+    notes = [(c, "A") for c in configs_a if c not in configs_b]
+    notes += [(c, "B") for c in configs_b if c not in configs_a]
     rows: List[Dict[str, object]] = []
     for config in shared:
         for metric in METRICS:
             col = f"{config} {metric}"
-            if col not in cols_a or col not in cols_b:
+            if col not in a.columns or col not in b.columns:
                 continue
-            va, vb = cols_a[col], cols_b[col]
+            va, vb = a.columns[col], b.columns[col]
             mean, half = paired_interval(va, vb)
             verdict = (
                 "A better" if mean + half < 0 else "B better" if mean - half > 0 else "within noise"
@@ -101,10 +98,15 @@ def compare(
                     "verdict": verdict,
                 }
             )
-    return rows
+    return rows, notes
 
 
-def markdown(rows: Sequence[Dict[str, object]], names: Tuple[str, str], scenes: int) -> str:
+def markdown(
+    rows: Sequence[Dict[str, object]],
+    notes: Sequence[Tuple[str, str]],
+    names: Tuple[str, str],
+    scenes: int,
+) -> str:
     a, b = names
     verdicts = {
         "A better": f"{a} better",
@@ -123,6 +125,9 @@ def markdown(rows: Sequence[Dict[str, object]], names: Tuple[str, str], scenes: 
             f"| {r['gap']:+.3f} ± {r['half']:.3f} | {100 * float(r['a_better_share']):.0f} % "
             f"| {verdicts[str(r['verdict'])]} |"
         )
+    if notes:
+        owner = {"A": a, "B": b}
+        lines += ["", *(f"- {c}: only in {owner[w]}'s file, not compared" for c, w in notes)]
     return "\n".join(lines) + "\n"
 
 
@@ -138,11 +143,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         p.error(f"--names {args.names!r}: give two names, comma-separated")
     try:
         a, b = read_per_scene(args.a), read_per_scene(args.b)
-        rows = compare(a, b, (args.a, args.b))
+        rows, notes = compare(a, b)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    text = markdown(rows, (names[0], names[1]), len(a[0]))
+    text = markdown(rows, notes, (names[0], names[1]), len(a.scenes))
     if args.out is not None:
         from cooptraj.atomic_io import write_text_atomic
 

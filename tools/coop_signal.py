@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import sys
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -37,16 +38,28 @@ OBSERVED = 20  # steps of history; t = 19 is the present
 STEPS = 50
 
 
-def read_tracks(path: Path) -> Tuple[np.ndarray, List[np.ndarray]]:
-    """The AOI's [50, 2] positions and every other track's (NaN where a step is missing)."""
+def read_stamped_tracks(path: Path) -> Tuple[np.ndarray, np.ndarray, List[np.ndarray]]:
+    """The scene's 50 timestamps (s), the AOI's [50, 2] positions and every other track's (NaN
+    where a step is missing). A file that is not an Argoverse 1 forecasting CSV is a
+    ``ValueError`` naming it (and the line)."""
     rows: Dict[str, List[Tuple[float, float, float]]] = {}
     kinds: Dict[str, str] = {}
-    with open(path, newline="") as f:
-        for r in csv.DictReader(f):
-            rows.setdefault(r["TRACK_ID"], []).append(
-                (float(r["TIMESTAMP"]), float(r["X"]), float(r["Y"]))
-            )
-            kinds[r["TRACK_ID"]] = r["OBJECT_TYPE"]
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            for line, r in enumerate(csv.DictReader(f), start=2):
+                try:
+                    row = (float(r["TIMESTAMP"]), float(r["X"]), float(r["Y"]))
+                    track, kind = r["TRACK_ID"], r["OBJECT_TYPE"]
+                except KeyError as e:
+                    raise ValueError(f"{path}: no column {e.args[0]!r}") from None
+                except (TypeError, ValueError):
+                    raise ValueError(
+                        f"{path}: line {line}: a field is missing or no number"
+                    ) from None
+                rows.setdefault(track, []).append(row)
+                kinds[track] = kind
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"{path}: cannot be read ({e})") from None
     stamps = sorted({t for track in rows.values() for t, _, _ in track})
     if len(stamps) != STEPS:
         raise ValueError(f"{path}: {len(stamps)} timestamps, expected {STEPS}")
@@ -63,6 +76,12 @@ def read_tracks(path: Path) -> Tuple[np.ndarray, List[np.ndarray]]:
             others.append(pos)
     if aoi is None:
         raise ValueError(f"{path}: no AGENT track")
+    return np.array(stamps), aoi, others
+
+
+def read_tracks(path: Path) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """The AOI's [50, 2] positions and every other track's (NaN where a step is missing)."""
+    _, aoi, others = read_stamped_tracks(path)
     return aoi, others
 
 
@@ -141,20 +160,29 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = ap.parse_args(argv)
     if not (math.isfinite(args.surprise) and 0.0 <= args.surprise <= 100.0):
         ap.error(f"--surprise {args.surprise}: must be in [0, 100] metres")
+    try:
+        return report(args.per_scene, args.scenes, args.surprise)
+    except (OSError, KeyError, ValueError) as e:
+        what = f"{args.per_scene}: no column {e.args[0]!r}" if isinstance(e, KeyError) else str(e)
+        print(f"error: {what}", file=sys.stderr)
+        return 1
 
-    with open(args.per_scene, newline="") as f:
+
+def report(per_scene: Path, scenes: Path, surprise_m: float) -> int:
+    """Prints the group table and the orderings; raises on a bad file."""
+    with open(per_scene, newline="") as f:
         table = list(csv.DictReader(f))
     groups: Dict[str, List[Dict[str, str]]] = {"leader, surprising": [], "leader, steady": []}
     groups["no leader"] = []
     for row in table:
-        surprise = leader_surprise(*read_tracks(args.scenes / f"{row['scene']}.csv"))
+        surprise = leader_surprise(*read_tracks(scenes / f"{row['scene']}.csv"))
         if surprise is None:
             groups["no leader"].append(row)
         else:
-            key = "leader, surprising" if surprise > args.surprise else "leader, steady"
+            key = "leader, surprising" if surprise > surprise_m else "leader, steady"
             groups[key].append(row)
 
-    print(f"{len(table)} scenes; leader surprise threshold {args.surprise} m")
+    print(f"{len(table)} scenes; leader surprise threshold {surprise_m} m")
     head = "| group | scenes | K | I | III | IV | VI | III - I | VI - IV |"
     print(head)
     print("|---|--:|:-:|--:|--:|--:|--:|--:|--:|")

@@ -2,8 +2,10 @@
 ``per_scene.csv`` grouped by what their AOI does, with the model's minFDE at a configuration
 (default I) beside the lane follower's, paired.
 
-Each scene's AOI is put in one group per criterion, from its CSV alone (t = 19 is the present,
-speeds over the 0.5 s chords that end at t = 19 and at the last step):
+Each scene's AOI is put in one group per criterion, from its CSV alone (t = 19 is the present;
+speeds over the five-step chords that end at t = 19 and at the last step, divided by the
+chord's time from the scene's own timestamps, which span more than 0.5 s in the scenes
+recorded below 10 Hz):
 
 - ``speed``: its speed now, ``standing`` (< 1 m/s), ``slow`` (1-5), ``urban`` (5-10) or ``fast``
   (> 10 m/s);
@@ -15,7 +17,9 @@ speeds over the 0.5 s chords that end at t = 19 and at the last step):
   (the tracking artefact of docs/real-track-artefacts.md), else ``clean``.
 
 For each group: the number of scenes, the mean minFDE@6 and minFDE@1 of the configuration and
-of the lane follower, and the paired gaps with their 95 % intervals. Then the ``--worst`` scenes
+of the lane follower, and the paired gaps with their 95 % intervals (mean +- 1.96 standard
+errors; given for groups of at least 10 scenes only, where that normal interval is near the
+t interval, "-" otherwise). Then the ``--worst`` scenes
 (default 10) by the configuration's minFDE@6, with their groups. Nothing here changes a table;
 it says where the table's averages come from.
 
@@ -26,20 +30,20 @@ it says where the table's averages come from.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 from pathlib import Path
 from typing import Dict, Optional, Sequence
 
 import numpy as np
-from coop_signal import OBSERVED, read_tracks
+from coop_signal import OBSERVED, read_stamped_tracks
 from cooptraj.paired_interval import paired_interval
+from cooptraj.per_scene_file import read_per_scene
 
-#: Steps per 0.5 s chord (10 Hz).
+#: Steps per speed chord (0.5 s at 10 Hz).
 CHORD = 5
-#: Seconds per step.
-DT_S = 0.1
+#: The fewest scenes of a group whose gaps get an interval.
+MIN_INTERVAL_SCENES = 10
 #: The criteria and their groups, in the order the tables show them.
 GROUPS = {
     "speed": ("standing", "slow", "urban", "fast"),
@@ -48,15 +52,16 @@ GROUPS = {
 }
 
 
-def _chord(track: np.ndarray, end: int) -> np.ndarray:
-    """Velocity (m/s) over the 0.5 s chord that ends at step ``end``."""
-    return (track[end] - track[end - CHORD]) / (CHORD * DT_S)
+def _chord(track: np.ndarray, stamps_s: np.ndarray, end: int) -> np.ndarray:
+    """Velocity (m/s) over the :data:`CHORD`-step chord that ends at step ``end``."""
+    return (track[end] - track[end - CHORD]) / (stamps_s[end] - stamps_s[end - CHORD])
 
 
-def kinds_of(aoi: np.ndarray) -> Dict[str, str]:
+def kinds_of(aoi: np.ndarray, stamps_s: np.ndarray) -> Dict[str, str]:
     """The AOI's group under each criterion of :data:`GROUPS`. ``aoi`` holds its [50, 2]
-    positions (m), all observed."""
-    v_now, v_end = _chord(aoi, OBSERVED - 1), _chord(aoi, len(aoi) - 1)
+    positions (m), all observed; ``stamps_s`` the scene's 50 increasing timestamps (s)."""
+    v_now = _chord(aoi, stamps_s, OBSERVED - 1)
+    v_end = _chord(aoi, stamps_s, len(aoi) - 1)
     speed_now, speed_end = float(np.hypot(*v_now)), float(np.hypot(*v_end))
     speed = (
         "standing"
@@ -90,18 +95,15 @@ def kinds_of(aoi: np.ndarray) -> Dict[str, str]:
 
 def read_errors(path: Path, config: str) -> Dict[str, Dict[str, float]]:
     """Per scene: the configuration's and the lane follower's minFDE@6 and @1 (m)."""
+    table = read_per_scene(path)
+    hint = " (evaluate without --no-training-free)"
     columns = {
-        "model6": f"{config} minFDE@6",
-        "model1": f"{config} minFDE@1",
-        "lane6": "lane-follower minFDE@6",
-        "lane1": "lane-follower minFDE@1",
+        "model6": table.column(f"{config} minFDE@6"),
+        "model1": table.column(f"{config} minFDE@1"),
+        "lane6": table.column("lane-follower minFDE@6", hint),
+        "lane1": table.column("lane-follower minFDE@1", hint),
     }
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    missing = [c for c in columns.values() if not rows or c not in rows[0]]
-    if missing:
-        raise ValueError(f"{path}: no column {missing[0]!r} (evaluate without --no-training-free)")
-    return {r["scene"]: {k: float(r[c]) for k, c in columns.items()} for r in rows}
+    return {n: {k: float(v[i]) for k, v in columns.items()} for i, n in enumerate(table.scenes)}
 
 
 def report(
@@ -110,7 +112,7 @@ def report(
     """The markdown tables: per criterion and group, then the worst scenes."""
 
     def cell(a: np.ndarray, b: np.ndarray) -> str:
-        if len(a) < 2:
+        if len(a) < MIN_INTERVAL_SCENES:
             return "-"
         mean, half = paired_interval(a, b)
         return f"{mean:+.2f} ± {half:.2f}"
@@ -170,10 +172,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             path = args.scenes / f"{name}.csv"
             if not path.is_file():
                 raise ValueError(f"{path}: no such scene (per_scene.csv names {name!r})")
-            aoi, _ = read_tracks(path)
+            stamps, aoi, _ = read_stamped_tracks(path)
             if not np.isfinite(aoi).all():
                 raise ValueError(f"{path}: the AGENT misses a step")
-            kinds[name] = kinds_of(aoi)
+            kinds[name] = kinds_of(aoi, stamps)
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
