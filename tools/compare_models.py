@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from cooptraj.paired_interval import paired_interval
-from cooptraj.per_scene_file import PerScene, read_eval_json, read_per_scene
+from cooptraj.per_scene_file import PerScene, print_report, read_eval_json, read_per_scene
 
 #: The per-scene metrics compared, as ``per_scene.csv`` names them.
 METRICS = ("minFDE@6", "minADE@6", "minFDE@1", "minADE@1")
@@ -148,11 +148,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     text = markdown(rows, notes, (names[0], names[1]), len(a.scenes))
-    if args.out is not None:
-        from cooptraj.atomic_io import write_text_atomic
-
-        write_text_atomic(args.out, text)
-    print(text, end="")
+    print_report(text, args.out)
     return 0
 
 

@@ -38,7 +38,7 @@ from typing import Dict, Optional, Sequence
 import numpy as np
 from coop_signal import OBSERVED, read_stamped_tracks
 from cooptraj.paired_interval import paired_interval
-from cooptraj.per_scene_file import read_per_scene
+from cooptraj.per_scene_file import print_report, read_per_scene
 
 #: Steps per speed chord (0.5 s at 10 Hz).
 CHORD = 5
@@ -180,11 +180,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     text = report(errors, kinds, args.config, args.worst)
-    if args.out is not None:
-        from cooptraj.atomic_io import write_text_atomic
-
-        write_text_atomic(args.out, text)
-    print(text, end="")
+    print_report(text, args.out)
     return 0
 
 

@@ -13,7 +13,9 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-__all__ = ["PerScene", "read_eval_json", "read_per_scene"]
+from .atomic_io import write_text_atomic
+
+__all__ = ["PerScene", "print_report", "read_eval_json", "read_per_scene"]
 
 
 @dataclass
@@ -79,3 +81,10 @@ def read_eval_json(per_scene: Path) -> Optional[Dict[str, Any]]:
     if not isinstance(info, dict):
         raise ValueError(f"{path}: not an evaluate eval.json (not an object)")
     return info
+
+
+def print_report(text: str, out: Optional[Path]) -> None:
+    """Prints a tool's markdown report and, if ``out`` is given, writes it there atomically."""
+    if out is not None:
+        write_text_atomic(out, text)
+    print(text, end="")
